@@ -1,0 +1,87 @@
+//! Subcommands and what they share: data lookup and file loading with context.
+
+pub mod export_bvh;
+pub mod info;
+
+use anyhow::{Context as _, Result};
+use haga::mocap::{Motion, Skeleton};
+use std::path::{Path, PathBuf};
+
+/// What every subcommand needs: where the data is.
+#[derive(Debug)]
+pub struct Context {
+    data: Result<PathBuf, haga::data::DataNotFound>,
+    explicit: bool,
+}
+
+impl Context {
+    /// Resolves the data folder now; a missing folder is not an error until a file has to be
+    /// looked up in it.
+    pub fn new(flag: Option<PathBuf>) -> Self {
+        let explicit = flag.is_some() || std::env::var_os(haga::data::DATA_ENV).is_some();
+        let data = haga::data::locate_data(flag.as_deref());
+        Self { data, explicit }
+    }
+
+    /// The data folder, or the error saying where it was looked for.
+    pub fn data_dir(&self) -> Result<&Path> {
+        match &self.data {
+            Ok(p) => Ok(p),
+            Err(e) => Err(anyhow::anyhow!("{e}")),
+        }
+    }
+
+    /// A user-given file name: as typed if it exists, else looked up in the data folder
+    /// (`DATA/name`, `DATA/cmu/name`). A `--data`/`HAGA_DATA` folder that does not exist is an
+    /// error, so a typo there is not silently ignored.
+    pub fn file(&self, path: &Path) -> Result<PathBuf> {
+        if self.explicit {
+            self.data_dir()?;
+        }
+        Ok(haga::data::resolve_file(
+            path,
+            self.data.as_ref().ok().map(|p| p.as_path()),
+        ))
+    }
+
+    /// Loads an ASF skeleton.
+    pub fn skeleton(&self, path: &Path) -> Result<(PathBuf, Skeleton)> {
+        let p = self.file(path)?;
+        let s = Skeleton::from_asf_file(&p).context("reading the skeleton (ASF)")?;
+        Ok((p, s))
+    }
+
+    /// Loads an AMC motion of `skeleton`.
+    pub fn motion(&self, path: &Path, skeleton: &Skeleton) -> Result<(PathBuf, Motion)> {
+        let p = self.file(path)?;
+        let m = Motion::from_amc_file(&p, skeleton).context("reading the motion (AMC)")?;
+        Ok((p, m))
+    }
+}
+
+/// Writes an output file atomically, with the path in the error.
+pub fn write_output(path: &Path, bytes: &[u8]) -> Result<()> {
+    haga::io::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Appends a line to a `String` (formatting into a `String` cannot fail).
+#[macro_export]
+macro_rules! outln {
+    ($s:expr) => { $s.push('\n') };
+    ($s:expr, $($arg:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($s, $($arg)*);
+    }};
+}
+
+/// Prints a command's result to stdout; a closed pipe (`haga info … | head`) is not an error.
+pub fn print_stdout(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(e).context("writing to standard output")
+        }
+        _ => Ok(()),
+    }
+}

@@ -1,0 +1,58 @@
+//! The `haga` command-line tool: a thin layer over the `haga` library.
+//!
+//! Exit codes: 0 success, 1 a check failed, 2 an error (bad input, bad usage, I/O).
+
+mod cmd;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// 3D human motion from monocular silhouettes (Zhao & Liu 2008, HAGA).
+#[derive(Debug, Parser)]
+#[command(name = "haga", version, about, long_about = None)]
+pub struct Cli {
+    /// Data folder (holds cmu/ and cmu-bvh/); default: $HAGA_DATA, then ../shared/data
+    /// beside the repository.
+    #[arg(long, global = true, value_name = "DIR")]
+    pub data: Option<PathBuf>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Describe an ASF skeleton (and optionally an AMC motion): bones, DOFs, frames.
+    Info(cmd::info::Args),
+    /// Convert an ASF/AMC motion to BVH (Y up, centimetres, ZYX rotation channels).
+    ExportBvh(cmd::export_bvh::Args),
+}
+
+/// How a command ended when it did not fail with an error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Everything asked for was done.
+    Ok,
+    /// A check the user asked for failed (exit code 1).
+    CheckFailed,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let ctx = cmd::Context::new(cli.data.clone());
+    let result = match cli.command {
+        Command::Info(a) => cmd::info::run(&ctx, a),
+        Command::ExportBvh(a) => cmd::export_bvh::run(&ctx, a),
+    };
+    match result {
+        Ok(Outcome::Ok) => ExitCode::SUCCESS,
+        Ok(Outcome::CheckFailed) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("haga: error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,125 @@
+//! The `haga` binary on real CMU data: outputs, exit codes, error messages.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+fn haga() -> Command {
+    Command::cargo_bin("haga").unwrap()
+}
+
+#[test]
+fn info_describes_a_cmu_skeleton_and_motion() {
+    haga()
+        .args(["info", "--asf", "07.asf", "--amc", "07_01.amc"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("bones       30"))
+        .stdout(predicate::str::contains(
+            "DOFs/frame  62 (root 6 + joints 56)",
+        ))
+        .stdout(predicate::str::contains("frames      316"))
+        .stdout(predicate::str::contains("120 Hz"))
+        .stdout(predicate::str::contains("lfemur.rx"));
+}
+
+#[test]
+fn info_json_has_the_documented_keys() {
+    let out = haga()
+        .args(["info", "--asf", "35.asf", "--amc", "35_17.amc", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["bones"], 30);
+    assert_eq!(v["dofs_per_frame"], 62);
+    assert_eq!(v["frames"], 167);
+    assert_eq!(v["dofs"].as_array().unwrap().len(), 62);
+    assert_eq!(v["dofs"][6]["name"], "lfemur.rx");
+}
+
+#[test]
+fn data_flag_and_environment_variable_are_honoured() {
+    let data = haga::data::locate_data(None).unwrap();
+    haga()
+        .args([
+            "--data",
+            data.to_str().unwrap(),
+            "info",
+            "--asf",
+            "cmu/09.asf",
+        ])
+        .assert()
+        .success();
+    haga()
+        .env("HAGA_DATA", &data)
+        .args(["info", "--asf", "09.asf"])
+        .assert()
+        .success();
+    haga()
+        .args(["--data", "/no/such/folder", "info", "--asf", "09.asf"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("/no/such/folder"));
+}
+
+#[test]
+fn export_bvh_writes_a_bvh_that_parses() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("walk.bvh");
+    haga()
+        .args([
+            "export-bvh",
+            "--asf",
+            "07.asf",
+            "--amc",
+            "07_01.amc",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("316 frames"));
+    let text = std::fs::read(&out).unwrap();
+    let bvh = bvh_anim::from_bytes(&text).unwrap();
+    assert_eq!(bvh.frames().count(), 316);
+    assert_eq!(bvh.joints().count(), 31);
+}
+
+#[test]
+fn bad_input_exits_2_names_file_and_line_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = haga::data::locate_data(None).unwrap();
+    let text = std::fs::read_to_string(data.join("cmu/07_01.amc")).unwrap();
+    let bad = dir.path().join("bad.amc");
+    std::fs::write(&bad, text.replacen("rradius 18.5852", "rradius NaN", 1)).unwrap();
+    let out = dir.path().join("out.bvh");
+    haga()
+        .args(["export-bvh", "--asf", "07.asf", "--amc"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "bad.amc:14: `NaN` is not a finite number",
+        ));
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    // Garbage instead of a skeleton.
+    let garbage = dir.path().join("garbage.asf");
+    std::fs::write(&garbage, [0u8, 159, 146, 150, 1, 2, 3]).unwrap();
+    haga()
+        .args(["info", "--asf"])
+        .arg(&garbage)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "garbage.asf: the file is not text",
+        ));
+    // Missing file, bad usage.
+    haga().args(["info", "--asf", "nope.asf"]).assert().code(2);
+    haga().args(["info"]).assert().code(2);
+    haga().args(["frobnicate"]).assert().code(2);
+}

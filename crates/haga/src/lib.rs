@@ -1,0 +1,18 @@
+//! # haga
+//!
+//! 3D human motion (joint angles of a CMU-style skeleton) from silhouettes in monocular,
+//! uncalibrated images, after Zhao & Liu 2008, "Generative tracking of 3D human motion by
+//! hierarchical annealed genetic algorithm" (Pattern Recognition 41).
+//!
+//! Modules in data-flow order (dependencies point one way only):
+//! [`mocap`] (ASF/AMC/BVH I/O) → [`kinematics`] (forward kinematics). Later stages (subspace,
+//! rendering, shape contexts, fitness, optimizers, tracking, metrics) build on these.
+#![deny(missing_docs)]
+
+pub mod data;
+mod error;
+pub mod io;
+pub mod kinematics;
+pub mod mocap;
+
+pub use error::{Error, Result};
