@@ -26,6 +26,8 @@ enum Command {
     Info(cmd::info::Args),
     /// Convert an ASF/AMC motion to BVH (Y up, centimetres, ZYX rotation channels).
     ExportBvh(cmd::export_bvh::Args),
+    /// Learn a motion subspace (PCA + k-means key poses) from mocap and write a model file.
+    Learn(cmd::learn::Args),
 }
 
 /// How a command ended when it did not fail with an error.
@@ -43,6 +45,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(a) => cmd::info::run(&ctx, a),
         Command::ExportBvh(a) => cmd::export_bvh::run(&ctx, a),
+        Command::Learn(a) => cmd::learn::run(&ctx, a),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

@@ -7,6 +7,9 @@ pub enum Error {
     /// Reading or writing ASF/AMC/BVH.
     #[error(transparent)]
     Mocap(#[from] crate::mocap::MocapError),
+    /// Learning, using or loading a motion subspace.
+    #[error(transparent)]
+    Subspace(#[from] crate::subspace::SubspaceError),
     /// The data folder was not found.
     #[error(transparent)]
     Data(#[from] crate::data::DataNotFound),

@@ -5,8 +5,8 @@
 //! hierarchical annealed genetic algorithm" (Pattern Recognition 41).
 //!
 //! Modules in data-flow order (dependencies point one way only):
-//! [`mocap`] (ASF/AMC/BVH I/O) → [`kinematics`] (forward kinematics). Later stages (subspace,
-//! rendering, shape contexts, fitness, optimizers, tracking, metrics) build on these.
+//! [`mocap`] (ASF/AMC/BVH I/O) → [`kinematics`] (forward kinematics) → [`subspace`] (PCA,
+//! k-means, model file). Later stages (rendering, shape contexts, fitness, optimizers, tracking, metrics) build on these.
 #![deny(missing_docs)]
 
 pub mod data;
@@ -14,5 +14,6 @@ mod error;
 pub mod io;
 pub mod kinematics;
 pub mod mocap;
+pub mod subspace;
 
 pub use error::{Error, Result};

@@ -2,6 +2,7 @@
 
 pub mod export_bvh;
 pub mod info;
+pub mod learn;
 
 use anyhow::{Context as _, Result};
 use haga::mocap::{Motion, Skeleton};
