@@ -3,6 +3,7 @@
 //! Exit codes: 0 success, 1 a check failed, 2 an error (bad input, bad usage, I/O).
 
 mod cmd;
+mod plot;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -28,6 +29,8 @@ enum Command {
     ExportBvh(cmd::export_bvh::Args),
     /// Learn a motion subspace (PCA + k-means key poses) from mocap and write a model file.
     Learn(cmd::learn::Args),
+    /// Figures of a model (PNG and SVG).
+    Plot(cmd::plot::Args),
 }
 
 /// How a command ended when it did not fail with an error.
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
         Command::Info(a) => cmd::info::run(&ctx, a),
         Command::ExportBvh(a) => cmd::export_bvh::run(&ctx, a),
         Command::Learn(a) => cmd::learn::run(&ctx, a),
+        Command::Plot(a) => cmd::plot::run(&ctx, a),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

@@ -123,3 +123,106 @@ fn bad_input_exits_2_names_file_and_line_and_writes_nothing() {
     haga().args(["info"]).assert().code(2);
     haga().args(["frobnicate"]).assert().code(2);
 }
+
+#[test]
+fn learn_prints_the_variance_table_and_writes_a_model_that_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("walk.json");
+    haga()
+        .args([
+            "learn",
+            "--asf",
+            "07.asf",
+            "--amc",
+            "07_01.amc",
+            "--seed",
+            "3",
+            "--out",
+        ])
+        .arg(&model)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "        1         883.891       58.70         58.70",
+        ))
+        .stdout(predicate::str::contains("96.02  ← m"))
+        .stdout(predicate::str::contains(
+            "m = 5 (smallest with cumulative variance ≥ 95.00 %)",
+        ));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    assert_eq!(v["format_version"], 1);
+    assert_eq!(v["dim"], 5);
+    // Same seed, same bytes.
+    let again = dir.path().join("again.json");
+    haga()
+        .args([
+            "learn",
+            "--asf",
+            "07.asf",
+            "--amc",
+            "07_01.amc",
+            "--seed",
+            "3",
+            "--out",
+        ])
+        .arg(&again)
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read(&model).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+    // Plots.
+    let plots = dir.path().join("plots");
+    haga()
+        .args(["plot", "subspace"])
+        .arg(&model)
+        .arg("--out")
+        .arg(&plots)
+        .assert()
+        .success();
+    for f in [
+        "manifold.png",
+        "manifold.svg",
+        "joint_angles.png",
+        "joint_angles.svg",
+    ] {
+        let bytes = std::fs::read(plots.join(f)).unwrap();
+        assert!(bytes.len() > 10_000, "{f} is only {} bytes", bytes.len());
+    }
+    let png = std::fs::read(plots.join("manifold.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+}
+
+#[test]
+fn learn_rejects_bad_parameters_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m.json");
+    for extra in [
+        &["--variance", "1.5"][..],
+        &["--clusters", "0"],
+        &["--clusters", "400"],
+        &["--dim", "57"],
+        &["--frames", "10..5"],
+        &["--frames", "300..400"],
+    ] {
+        haga()
+            .args(["learn", "--asf", "07.asf", "--amc", "07_01.amc", "--out"])
+            .arg(&out)
+            .args(extra)
+            .assert()
+            .code(2);
+        assert!(!out.exists(), "{extra:?} left a model behind");
+    }
+    // A model file that is not one.
+    std::fs::write(&out, "{}").unwrap();
+    haga()
+        .args(["plot", "subspace"])
+        .arg(&out)
+        .args(["--out"])
+        .arg(dir.path())
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("format_version"));
+}

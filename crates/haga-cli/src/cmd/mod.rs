@@ -3,6 +3,7 @@
 pub mod export_bvh;
 pub mod info;
 pub mod learn;
+pub mod plot;
 
 use anyhow::{Context as _, Result};
 use haga::mocap::{Motion, Skeleton};
