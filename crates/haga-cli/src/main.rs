@@ -3,7 +3,9 @@
 //! Exit codes: 0 success, 1 a check failed, 2 an error (bad input, bad usage, I/O).
 
 mod cmd;
+mod images;
 mod plot;
+mod progress;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -31,6 +33,8 @@ enum Command {
     Learn(cmd::learn::Args),
     /// Figures of a model (PNG and SVG).
     Plot(cmd::plot::Args),
+    /// Render silhouettes of a mocap sequence with the independent test renderer.
+    Render(cmd::render::Args),
 }
 
 /// How a command ended when it did not fail with an error.
@@ -50,6 +54,7 @@ fn main() -> ExitCode {
         Command::ExportBvh(a) => cmd::export_bvh::run(&ctx, a),
         Command::Learn(a) => cmd::learn::run(&ctx, a),
         Command::Plot(a) => cmd::plot::run(&ctx, a),
+        Command::Render(a) => cmd::render::run(&ctx, a),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

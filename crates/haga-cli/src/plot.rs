@@ -2,7 +2,7 @@
 //! font found at run time (`$HAGA_FONT`, else DejaVu Sans from Debian's `fonts-dejavu-core`,
 //! which `.ci/run` installs), bitmaps are encoded with the `image` crate.
 
-use anyhow::{Context as _, Result, anyhow, bail};
+use anyhow::{Result, anyhow, bail};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -85,13 +85,7 @@ pub fn png_and_svg(stem: &Path, size: (u32, u32), fig: &impl Figure) -> Result<V
     }
     let img = image::RgbImage::from_raw(size.0, size.1, buf)
         .ok_or_else(|| anyhow!("internal: plot buffer has the wrong size"))?;
-    let mut bytes = Vec::new();
-    img.write_to(
-        &mut std::io::Cursor::new(&mut bytes),
-        image::ImageFormat::Png,
-    )
-    .context("encoding PNG")?;
-    crate::cmd::write_output(&png, &bytes)?;
+    crate::cmd::write_output(&png, &crate::images::png_bytes_rgb(&img)?)?;
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, size).into_drawing_area();

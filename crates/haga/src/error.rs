@@ -10,6 +10,9 @@ pub enum Error {
     /// Learning, using or loading a motion subspace.
     #[error(transparent)]
     Subspace(#[from] crate::subspace::SubspaceError),
+    /// Rendering outlines or silhouettes.
+    #[error(transparent)]
+    Render(#[from] crate::render::RenderError),
     /// The data folder was not found.
     #[error(transparent)]
     Data(#[from] crate::data::DataNotFound),

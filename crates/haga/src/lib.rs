@@ -6,7 +6,8 @@
 //!
 //! Modules in data-flow order (dependencies point one way only):
 //! [`mocap`] (ASF/AMC/BVH I/O) → [`kinematics`] (forward kinematics) → [`subspace`] (PCA,
-//! k-means, model file). Later stages (rendering, shape contexts, fitness, optimizers, tracking, metrics) build on these.
+//! k-means, model file) → [`render`] (fitness outline, independent test renderer,
+//! overlays). Later stages ( shape contexts, fitness, optimizers, tracking, metrics) build on these.
 #![deny(missing_docs)]
 
 pub mod data;
@@ -14,6 +15,7 @@ mod error;
 pub mod io;
 pub mod kinematics;
 pub mod mocap;
+pub mod render;
 pub mod subspace;
 
 pub use error::{Error, Result};

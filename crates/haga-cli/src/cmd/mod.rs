@@ -4,6 +4,7 @@ pub mod export_bvh;
 pub mod info;
 pub mod learn;
 pub mod plot;
+pub mod render;
 
 use anyhow::{Context as _, Result};
 use haga::mocap::{Motion, Skeleton};

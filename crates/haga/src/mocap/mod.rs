@@ -13,8 +13,10 @@ mod amc;
 mod asf;
 pub mod bvh;
 mod error;
+mod mirror;
 mod skeleton;
 
 pub use amc::{CMU_FRAME_RATE, Motion, Pose};
 pub use error::{MocapError, MocapErrorKind};
+pub use mirror::Mirror;
 pub use skeleton::{AngleUnit, AxisOrder, Bone, Channel, DofEntry, Root, Skeleton, Units};

@@ -1,0 +1,181 @@
+//! `haga render`: silhouettes of a mocap sequence by the independent test renderer.
+
+use super::{Context, write_output};
+use crate::{Outcome, outln};
+use anyhow::{Context as _, Result, bail};
+use haga::mocap::Motion;
+use haga::render::SilhouetteRenderer;
+use haga::render::silhouette::{ViewParams, add_noise, sequence_camera, staged_pose};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Arguments of `haga render`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Skeleton of the subject (ASF).
+    #[arg(long, value_name = "FILE")]
+    asf: PathBuf,
+    /// Motion to render (AMC).
+    #[arg(long, value_name = "FILE")]
+    amc: PathBuf,
+    /// Output folder: frame_00001.png …, truth.amc, render.json.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Render every N-th frame (4 turns CMU's 120 Hz into 30 Hz).
+    #[arg(long, default_value_t = 1)]
+    every: usize,
+    /// Frame range A..B of the AMC (1-based, inclusive) before --every.
+    #[arg(long, value_name = "A..B")]
+    frames: Option<String>,
+    /// Camera azimuth relative to the subject's average heading: 0 = walking toward the
+    /// camera, 90 = side view (from the subject's left).
+    #[arg(long, default_value_t = 90.0, allow_negative_numbers = true)]
+    view_yaw: f64,
+    /// Camera elevation in degrees (positive looks down).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    view_pitch: f64,
+    /// Camera distance in metres.
+    #[arg(long, default_value_t = 5.0)]
+    distance: f64,
+    /// Focal length in pixels (default 500 × height / 240).
+    #[arg(long)]
+    focal: Option<f64>,
+    /// Image size WIDTHxHEIGHT.
+    #[arg(long, default_value = "320x240")]
+    size: String,
+    /// Keep the root's full translation (default: the camera follows the subject
+    /// horizontally).
+    #[arg(long)]
+    fixed_camera: bool,
+    /// Background-subtraction noise level 0–3.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=3))]
+    noise: u8,
+    /// Seed of the noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// Parses `WxH`.
+pub fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .with_context(|| format!("--size `{s}`: expected WIDTHxHEIGHT, e.g. 320x240"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .with_context(|| format!("--size `{s}`: bad width"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .with_context(|| format!("--size `{s}`: bad height"))?;
+    if w == 0 || h == 0 || w > 8192 || h > 8192 {
+        bail!("--size `{s}`: each side must be 1..8192");
+    }
+    Ok((w, h))
+}
+
+/// A seed for frame `i` derived from the command's seed (frames are independent).
+pub fn frame_seed(seed: u64, i: usize) -> u64 {
+    seed ^ (i as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+}
+
+/// Runs `haga render`.
+pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
+    if args.every == 0 {
+        bail!("--every must be at least 1");
+    }
+    let size = parse_size(&args.size)?;
+    let (asf_path, skel) = ctx.skeleton(&args.asf)?;
+    let (amc_path, motion) = ctx.motion(&args.amc, &skel)?;
+    let range = match &args.frames {
+        Some(s) => super::learn::parse_frames(s)?,
+        None => 0..motion.len(),
+    };
+    if range.end > motion.len() {
+        bail!(
+            "--frames {}: {} has only {} frames",
+            args.frames.as_deref().unwrap_or(""),
+            amc_path.display(),
+            motion.len()
+        );
+    }
+    let indices: Vec<usize> = range.step_by(args.every).collect();
+    let poses: Vec<_> = indices.iter().map(|&i| motion.frames[i].clone()).collect();
+    let view = ViewParams {
+        yaw_deg: args.view_yaw,
+        pitch_deg: args.view_pitch,
+        distance_m: args.distance,
+        size,
+        focal_px: args.focal,
+        follow: !args.fixed_camera,
+    };
+    let (camera, heading) = sequence_camera(&skel, &poses, &view)?;
+    let renderer = SilhouetteRenderer::new(&skel);
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let bar = crate::progress::bar(poses.len() as u64, "rendering");
+    for (k, pose) in poses.iter().enumerate() {
+        let mask = renderer.render(&staged_pose(pose, view.follow), &camera)?;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(frame_seed(args.seed, k));
+        let mask = add_noise(&mask, args.noise, &mut rng);
+        let path = args.out.join(format!("frame_{:05}.png", k + 1));
+        write_output(&path, &crate::images::png_bytes_gray(&mask)?)?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let truth = Motion {
+        frames: poses.clone(),
+        frame_rate: motion.frame_rate / args.every as f64,
+    };
+    write_output(
+        &args.out.join("truth.amc"),
+        truth.to_amc_string(&skel)?.as_bytes(),
+    )?;
+    let info = json!({
+        "asf": asf_path.display().to_string(),
+        "amc": amc_path.display().to_string(),
+        "frames": poses.len(),
+        "source_frames": indices.iter().map(|i| i + 1).collect::<Vec<_>>(),
+        "every": args.every,
+        "frame_rate_hz": truth.frame_rate,
+        "noise": args.noise,
+        "seed": args.seed,
+        "renderer": "haga independent test renderer (ellipsoids, perspective)",
+        "view": {
+            "yaw_deg": view.yaw_deg,
+            "pitch_deg": view.pitch_deg,
+            "distance_m": view.distance_m,
+            "follow": view.follow,
+            "heading_xz": heading,
+        },
+        "camera": {
+            "width": camera.width,
+            "height": camera.height,
+            "focal_px": camera.focal,
+            "position": camera.position,
+            "target": camera.target,
+            "units": "ASF units, CMU world axes (Y up); the root's horizontal translation is \
+                      removed from every pose when view.follow is true",
+        },
+    });
+    write_output(
+        &args.out.join("render.json"),
+        format!("{}\n", serde_json::to_string_pretty(&info)?).as_bytes(),
+    )?;
+    let mut out = String::new();
+    outln!(
+        out,
+        "rendered {} frames ({}x{}, yaw {}°, pitch {}°, noise {}) to {}",
+        poses.len(),
+        size.0,
+        size.1,
+        view.yaw_deg,
+        view.pitch_deg,
+        args.noise,
+        args.out.display()
+    );
+    super::print_stdout(&out)?;
+    Ok(Outcome::Ok)
+}

@@ -1,0 +1,529 @@
+//! The body outline used inside the fitness function: 2D convolution curves (paper §2.1,
+//! Fig. 2c).
+//!
+//! 1. Forward kinematics of the pose (its global rotation included, translation ignored) and
+//!    orthographic projection onto the image plane: `(u, v) = (x, −y)` (weak perspective: the
+//!    unknown scale and translation do not matter, shape contexts normalise both).
+//! 2. A scalar field: every bone `b` is a projected segment `a → a + d` carrying the line
+//!    density of its *3D* length `L₃` convolved with a Gaussian of width `σ_b`,
+//!    `F(p) = Σ_b w_b L₃ ∫₀¹ exp(−|a + t d − p|² / 2σ_b²) dt`, in closed form
+//!    `w_b L₃ e^{−h²/2σ²} · σ√(π/2)/ℓ · [erf((ℓ − s)/σ√2) + erf(s/σ√2)]` with `ℓ = |d|`,
+//!    `s` the position of `p` along the segment and `h` its distance from the line. Using the
+//!    3D length keeps a bone that points at the camera visible as a round blob instead of
+//!    letting its projection vanish.
+//! 3. The outline is the iso-curve `F = 1`; with `σ_b = r_b / k` and
+//!    `w_b = e^{k²/2} / (σ_b √(2π))` an isolated side-on bone's outline lies exactly at its
+//!    radius `r_b` from the axis ([`super::body`] gives the radii), and joints blend smoothly
+//!    as in convolution surfaces.
+//! 4. Marching squares on a grid of `cells` per rest height extracts every loop of the curve,
+//!    inner ones (between the legs) included; `points` samples are then placed evenly along
+//!    the total length.
+//!
+//! Speed (this runs in every fitness evaluation): `exp` comes from an interpolated table
+//! (absolute error < 1e-5) and a per-row recurrence, `erf` from a rational approximation
+//! (A&S 7.1.28, < 2e-6), each bone only touches the grid nodes within 3σ of it
+//! (beyond that the field is < 1.1 % of the iso level), and everything writes into a
+//! caller-owned [`OutlineBuffers`]: no allocation once the buffers have grown.
+
+use super::RenderError;
+use super::body::bone_radii;
+use crate::kinematics::{JointPositions, Kinematics};
+use crate::mocap::{Pose, Skeleton};
+
+/// Parameters of the outline model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutlineParams {
+    /// Grid cells per rest height of the skeleton.
+    pub cells: usize,
+    /// Where the iso-curve sits, in kernel widths: `r_b = k σ_b`.
+    pub iso_sigmas: f64,
+    /// Number of points resampled along the outline (the paper: 100).
+    pub points: usize,
+}
+
+impl Default for OutlineParams {
+    fn default() -> Self {
+        Self {
+            cells: 50,
+            iso_sigmas: 1.5,
+            points: 100,
+        }
+    }
+}
+
+const EXP_MAX: f32 = 16.0; // exp(−x) is tabulated on [0, EXP_MAX]; beyond it counts as 0
+const EXP_N: usize = 4096;
+/// Field value beyond which a node is not refined further (it is inside for good; the
+/// marching-squares interpolation towards it moves by < 1 % of a cell).
+const SATURATED: f32 = 3.0;
+/// Largest grid the model will use, in nodes per side.
+pub const MAX_GRID: usize = 512;
+
+/// erf by Abramowitz & Stegun 7.1.28, `1 − (1 + a₁x + … + a₆x⁶)⁻¹⁶` (|error| < 3e-7 in
+/// exact arithmetic, < 2e-6 in f32): a polynomial, a division and four squarings, no table.
+#[inline(always)]
+#[allow(clippy::excessive_precision)] // the published coefficients, as printed
+fn erf_fast(x: f32) -> f32 {
+    let a = x.abs();
+    let p = 1.0
+        + a * (0.070_523_08
+            + a * (0.042_282_012
+                + a * (0.009_270_527_2
+                    + a * (0.000_152_014_3 + a * (0.000_276_567_2 + a * 0.000_043_063_8)))));
+    let p2 = p * p;
+    let p4 = p2 * p2;
+    let p8 = p4 * p4;
+    let v = 1.0 - 1.0 / (p8 * p8);
+    if x < 0.0 { -v } else { v }
+}
+
+/// erf by Abramowitz & Stegun 7.1.26 (|error| < 1.5e-7), the reference in tests.
+#[cfg(test)]
+fn erf_as(x: f64) -> f64 {
+    let s = x.signum();
+    let x = x.abs();
+    let t = 1.0 / (1.0 + 0.327_591_1 * x);
+    let y = 1.0
+        - (((((1.061_405_429 * t - 1.453_152_027) * t) + 1.421_413_741) * t - 0.284_496_736) * t
+            + 0.254_829_592)
+            * t
+            * (-x * x).exp();
+    s * y
+}
+
+#[derive(Debug, Clone)]
+struct Tables {
+    exp: Vec<f32>,
+}
+
+impl Tables {
+    fn new() -> Self {
+        let exp = (0..=EXP_N + 1)
+            .map(|i| (-(i as f64) * f64::from(EXP_MAX) / EXP_N as f64).exp() as f32)
+            .collect();
+        Self { exp }
+    }
+
+    /// exp(−x) for x ≥ 0 (0 beyond EXP_MAX).
+    #[inline(always)]
+    fn exp_neg(&self, x: f32) -> f32 {
+        if x >= EXP_MAX {
+            return 0.0;
+        }
+        let f = x.max(0.0) * (EXP_N as f32 / EXP_MAX);
+        let i = f as usize;
+        let w = f - i as f32;
+        self.exp[i] + w * (self.exp[i + 1] - self.exp[i])
+    }
+}
+
+/// The fitness's body model for one skeleton.
+///
+/// ```
+/// # let data = haga::data::locate_data(None).unwrap();
+/// use haga::mocap::{Motion, Skeleton};
+/// use haga::render::{OutlineBuffers, OutlineModel, OutlineParams};
+/// let skel = Skeleton::from_asf_file(data.join("cmu/07.asf"))?;
+/// let walk = Motion::from_amc_file(data.join("cmu/07_01.amc"), &skel)?;
+/// let model = OutlineModel::new(&skel, OutlineParams::default());
+/// let mut buf = OutlineBuffers::default();
+/// let points = model.outline(&walk.frames[0], &mut buf)?;
+/// assert_eq!(points.len(), 100);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct OutlineModel {
+    fk: Kinematics,
+    sigma: Vec<f32>,
+    weight: Vec<f32>,
+    length3: Vec<f32>,
+    cell: f32,
+    params: OutlineParams,
+    tables: Tables,
+    /// Bones by decreasing kernel width: wide bones saturate the trunk first.
+    order: Vec<usize>,
+}
+
+/// Caller-owned working memory and results of [`OutlineModel::outline`].
+#[derive(Debug, Clone, Default)]
+pub struct OutlineBuffers {
+    /// 3D joints of the last pose.
+    pub joints: JointPositions,
+    /// Projected bone segments `(u₀, v₀, u₁, v₁)` of the last pose.
+    pub bones_2d: Vec<[f32; 4]>,
+    field: Vec<f32>,
+    nx: usize,
+    ny: usize,
+    origin: [f32; 2],
+    /// The iso-curve as line segments `(u₀, v₀, u₁, v₁)`.
+    pub segments: Vec<[f32; 4]>,
+    /// The resampled outline points `(u, v)` (ASF units, v downwards).
+    pub points: Vec<[f64; 2]>,
+    /// Kernel evaluations (grid node × bone) of the last outline, for diagnostics.
+    pub evaluations: usize,
+}
+
+impl OutlineBuffers {
+    /// The grid of the last outline: `(nx, ny, origin, field)`, for diagnostics and tests.
+    pub fn field(&self) -> (usize, usize, [f32; 2], &[f32]) {
+        (self.nx, self.ny, self.origin, &self.field)
+    }
+}
+
+impl OutlineModel {
+    /// Builds the model: radii from the anthropometric table, kernel widths and weights.
+    pub fn new(skeleton: &Skeleton, params: OutlineParams) -> Self {
+        let radii = bone_radii(skeleton);
+        let k = params.iso_sigmas;
+        let sigma: Vec<f32> = radii.iter().map(|r| (r / k) as f32).collect();
+        let weight = sigma
+            .iter()
+            .map(|&s| {
+                ((k * k / 2.0).exp() / (f64::from(s) * (2.0 * std::f64::consts::PI).sqrt())) as f32
+            })
+            .collect();
+        let length3 = skeleton
+            .bones
+            .iter()
+            .map(|b| (b.length * nalgebra::Vector3::from(b.direction).norm()) as f32)
+            .collect();
+        let cell = (skeleton.rest_height() / params.cells.max(8) as f64) as f32;
+        let mut order: Vec<usize> = (0..sigma.len()).collect();
+        order.sort_by(|&a, &b| sigma[b].total_cmp(&sigma[a]));
+        Self {
+            order,
+            fk: Kinematics::new(skeleton),
+            sigma,
+            weight,
+            length3,
+            cell,
+            params,
+            tables: Tables::new(),
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> OutlineParams {
+        self.params
+    }
+
+    /// Grid spacing in ASF units.
+    pub fn cell_size(&self) -> f32 {
+        self.cell
+    }
+
+    /// Computes the outline of `pose` (its global rotation is the view; its root translation
+    /// is ignored) and returns the resampled points, also left in `buf.points`.
+    pub fn outline<'b>(
+        &self,
+        pose: &Pose,
+        buf: &'b mut OutlineBuffers,
+    ) -> Result<&'b [[f64; 2]], RenderError> {
+        self.fk.forward(pose, &mut buf.joints);
+        let n = self.fk.bone_count();
+        buf.bones_2d.clear();
+        let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+        let root = buf.joints.root;
+        for b in 0..n {
+            let s = buf.joints.bone_start[b] - root;
+            let e = buf.joints.bone_end[b] - root;
+            let seg = [s.x as f32, -s.y as f32, e.x as f32, -e.y as f32];
+            if !seg.iter().all(|v| v.is_finite()) {
+                return Err(RenderError::NonFinitePose);
+            }
+            let m = 3.0 * self.sigma[b];
+            lo[0] = lo[0].min(seg[0].min(seg[2]) - m);
+            lo[1] = lo[1].min(seg[1].min(seg[3]) - m);
+            hi[0] = hi[0].max(seg[0].max(seg[2]) + m);
+            hi[1] = hi[1].max(seg[1].max(seg[3]) + m);
+            buf.bones_2d.push(seg);
+        }
+        let h = self.cell;
+        let origin = [lo[0] - 2.0 * h, lo[1] - 2.0 * h];
+        let nx = (((hi[0] - origin[0]) / h) as usize + 3).min(MAX_GRID);
+        let ny = (((hi[1] - origin[1]) / h) as usize + 3).min(MAX_GRID);
+        buf.nx = nx;
+        buf.ny = ny;
+        buf.origin = origin;
+        buf.field.clear();
+        buf.field.resize(nx * ny, 0.0);
+        buf.evaluations = 0;
+        for &b in &self.order {
+            if self.length3[b] <= 0.0 {
+                continue;
+            }
+            self.splat(b, buf.bones_2d[b], buf, nx, ny, origin);
+        }
+        self.march(buf);
+        self.resample(buf);
+        if buf.points.is_empty() {
+            return Err(RenderError::EmptyOutline);
+        }
+        Ok(&buf.points)
+    }
+
+    /// Adds bone `b`'s field to the grid nodes within 3σ of its segment.
+    #[inline]
+    fn splat(
+        &self,
+        b: usize,
+        seg: [f32; 4],
+        buf: &mut OutlineBuffers,
+        nx: usize,
+        ny: usize,
+        origin: [f32; 2],
+    ) {
+        let sigma = self.sigma[b];
+        let h = self.cell;
+        let reach = 3.0 * sigma;
+        let (ax, ay) = (seg[0], seg[1]);
+        let (dx, dy) = (seg[2] - seg[0], seg[3] - seg[1]);
+        let len = (dx * dx + dy * dy).sqrt();
+        let inv2s2 = 1.0 / (2.0 * sigma * sigma);
+        let inv_s_sqrt2 = 1.0 / (sigma * std::f32::consts::SQRT_2);
+        let reach2 = reach * reach;
+        let i0 = (((ax.min(ax + dx) - reach - origin[0]) / h).floor().max(0.0)) as usize;
+        let i1 = ((((ax.max(ax + dx) + reach - origin[0]) / h).ceil()) as usize).min(nx - 1);
+        let j0 = (((ay.min(ay + dy) - reach - origin[1]) / h).floor().max(0.0)) as usize;
+        let j1 = ((((ay.max(ay + dy) + reach - origin[1]) / h).ceil()) as usize).min(ny - 1);
+        let t = &self.tables;
+        if len < 0.1 * sigma {
+            // Foreshortened to (almost) a point: the whole 3D length sits at one place.
+            let amp = self.weight[b] * self.length3[b];
+            for j in j0..=j1 {
+                let qy = origin[1] + j as f32 * h - ay;
+                let row = &mut buf.field[j * nx..(j + 1) * nx];
+                for (i, f) in row.iter_mut().enumerate().take(i1 + 1).skip(i0) {
+                    let qx = origin[0] + i as f32 * h - ax;
+                    let r2 = qx * qx + qy * qy;
+                    if r2 < reach2 {
+                        *f += amp * t.exp_neg(r2 * inv2s2);
+                    }
+                }
+            }
+            return;
+        }
+        let (ux, uy) = (dx / len, dy / len);
+        let amp =
+            self.weight[b] * self.length3[b] * sigma * (std::f32::consts::PI / 2.0).sqrt() / len;
+        let x_org = origin[0] - ax;
+        for j in j0..=j1 {
+            let qy = origin[1] + j as f32 * h - ay;
+            // The nodes of this row that can lie within `reach` of the segment: inside the band
+            // |h| < reach around the line and the slab −reach < s < len + reach along it.
+            let (mut lo, mut hi) = (i0 as f32, i1 as f32);
+            if uy.abs() > 1e-6 {
+                // h = qx·uy − qy·ux ∈ (−reach, reach)
+                let a1 = (qy * ux - reach) / uy;
+                let a2 = (qy * ux + reach) / uy;
+                lo = lo.max((a1.min(a2) - x_org) / h);
+                hi = hi.min((a1.max(a2) - x_org) / h);
+            } else if (qy * ux).abs() >= reach {
+                continue;
+            }
+            if ux.abs() > 1e-6 {
+                // s = qx·ux + qy·uy ∈ (−reach, len + reach)
+                let b1 = (-reach - qy * uy) / ux;
+                let b2 = (len + reach - qy * uy) / ux;
+                lo = lo.max((b1.min(b2) - x_org) / h);
+                hi = hi.min((b1.max(b2) - x_org) / h);
+            } else if qy * uy < -reach || qy * uy > len + reach {
+                continue;
+            }
+            if hi < lo {
+                continue;
+            }
+            let (c0, c1) = (lo.ceil() as usize, (hi.floor() as usize).min(i1));
+            if c1 < c0 {
+                continue;
+            }
+            buf.evaluations += c1 + 1 - c0;
+            let row = &mut buf.field[j * nx + c0..=j * nx + c1];
+            let qx = x_org + c0 as f32 * h;
+            // Along the row, s and the signed distance hh are linear in the node index, so
+            // the Gaussian factor follows the recurrence e ← e·r, r ← r·q (no exp per node),
+            // and the erf pair is 2 (within 4e-4) wherever both ends are > 3.5σ away.
+            let mut sv = qx * ux + qy * uy;
+            let ds = h * ux;
+            let hh0 = qx * uy - qy * ux;
+            let dhh = h * uy;
+            let k = inv2s2;
+            let mut e = t.exp_neg(k * hh0 * hh0);
+            let e1 = t.exp_neg(k * (hh0 + dhh) * (hh0 + dhh));
+            let mut r = if e > 0.0 { e1 / e } else { 0.0 };
+            let q = t.exp_neg(2.0 * k * dhh * dhh);
+            let inner = 2.5 * std::f32::consts::SQRT_2 * sigma;
+            for f in row.iter_mut() {
+                // A node above SATURATED stays inside whatever else is added (every term is
+                // positive): skip its erf work.
+                if *f > SATURATED {
+                    e *= r;
+                    r *= q;
+                    sv += ds;
+                    continue;
+                }
+                let erfs = if sv > inner && len - sv > inner {
+                    2.0
+                } else {
+                    erf_fast((len - sv) * inv_s_sqrt2) + erf_fast(sv * inv_s_sqrt2)
+                };
+                *f += amp * e * erfs;
+                e *= r;
+                r *= q;
+                sv += ds;
+            }
+        }
+    }
+
+    /// Marching squares at the iso level 1 into `buf.segments`.
+    fn march(&self, buf: &mut OutlineBuffers) {
+        buf.segments.clear();
+        let (nx, ny, h, o) = (buf.nx, buf.ny, self.cell, buf.origin);
+        let f = &buf.field;
+        let iso = 1.0f32;
+        for j in 0..ny.saturating_sub(1) {
+            for i in 0..nx.saturating_sub(1) {
+                let v = [
+                    f[j * nx + i],
+                    f[j * nx + i + 1],
+                    f[(j + 1) * nx + i + 1],
+                    f[(j + 1) * nx + i],
+                ];
+                let case = usize::from(v[0] > iso)
+                    | usize::from(v[1] > iso) << 1
+                    | usize::from(v[2] > iso) << 2
+                    | usize::from(v[3] > iso) << 3;
+                if case == 0 || case == 15 {
+                    continue;
+                }
+                let (x0, y0) = (o[0] + i as f32 * h, o[1] + j as f32 * h);
+                // Crossing point on edge e: 0 = v0–v1 (top), 1 = v1–v2 (right),
+                // 2 = v3–v2 (bottom), 3 = v0–v3 (left).
+                let cross = |e: usize| -> [f32; 2] {
+                    let (a, b, pa, pb) = match e {
+                        0 => (v[0], v[1], [x0, y0], [x0 + h, y0]),
+                        1 => (v[1], v[2], [x0 + h, y0], [x0 + h, y0 + h]),
+                        2 => (v[3], v[2], [x0, y0 + h], [x0 + h, y0 + h]),
+                        _ => (v[0], v[3], [x0, y0], [x0, y0 + h]),
+                    };
+                    let t = ((iso - a) / (b - a)).clamp(0.0, 1.0);
+                    [pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])]
+                };
+                let mut push = |e1: usize, e2: usize| {
+                    let (p, q) = (cross(e1), cross(e2));
+                    buf.segments.push([p[0], p[1], q[0], q[1]]);
+                };
+                let centre_in = (v[0] + v[1] + v[2] + v[3]) * 0.25 > iso;
+                match case {
+                    1 | 14 => push(3, 0),
+                    2 | 13 => push(0, 1),
+                    3 | 12 => push(3, 1),
+                    4 | 11 => push(1, 2),
+                    6 | 9 => push(0, 2),
+                    7 | 8 => push(3, 2),
+                    5 => {
+                        // v0 and v2 inside.
+                        if centre_in {
+                            push(3, 2);
+                            push(0, 1);
+                        } else {
+                            push(3, 0);
+                            push(1, 2);
+                        }
+                    }
+                    10 => {
+                        // v1 and v3 inside.
+                        if centre_in {
+                            push(3, 0);
+                            push(1, 2);
+                        } else {
+                            push(0, 1);
+                            push(3, 2);
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+
+    /// Places `points` samples evenly along the total length of `buf.segments`.
+    fn resample(&self, buf: &mut OutlineBuffers) {
+        resample_segments(&buf.segments, self.params.points, &mut buf.points);
+    }
+}
+
+/// Places `count` points evenly along the total length of a set of line segments (at arc
+/// lengths `(k + ½)·L/count`), into `out`.
+pub fn resample_segments(segments: &[[f32; 4]], count: usize, out: &mut Vec<[f64; 2]>) {
+    out.clear();
+    let total: f64 = segments.iter().map(seg_len).sum();
+    if total <= 0.0 || count == 0 {
+        return;
+    }
+    let step = total / count as f64;
+    let mut next = 0.5 * step;
+    let mut walked = 0.0;
+    for s in segments {
+        let l = seg_len(s);
+        while next <= walked + l && out.len() < count {
+            let t = if l > 0.0 { (next - walked) / l } else { 0.0 };
+            out.push([
+                f64::from(s[0]) + t * f64::from(s[2] - s[0]),
+                f64::from(s[1]) + t * f64::from(s[3] - s[1]),
+            ]);
+            next += step;
+        }
+        walked += l;
+    }
+    // Rounding can leave the last point short.
+    while out.len() < count {
+        if let Some(s) = segments.last() {
+            out.push([f64::from(s[2]), f64::from(s[3])]);
+        }
+    }
+}
+
+fn seg_len(s: &[f32; 4]) -> f64 {
+    let (dx, dy) = (f64::from(s[2] - s[0]), f64::from(s[3] - s[1]));
+    (dx * dx + dy * dy).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tables_are_accurate() {
+        let t = Tables::new();
+        for i in 0..1000 {
+            let x = i as f32 * 0.016;
+            assert!((t.exp_neg(x) - (-x).exp()).abs() < 1e-5);
+            let y = i as f32 * 0.006 - 3.0;
+            assert!(
+                (erf_fast(y) as f64 - erf_as(f64::from(y))).abs() < 2e-6,
+                "{y}"
+            );
+        }
+        assert_eq!(t.exp_neg(20.0), 0.0);
+        assert!((erf_as(1.0) - 0.842_700_792_9).abs() < 2e-7);
+    }
+
+    #[test]
+    fn resampling_is_even() {
+        // A unit square as four segments: 8 points at spacing 0.5.
+        let sq = [
+            [0.0, 0.0, 1.0, 0.0],
+            [1.0, 0.0, 1.0, 1.0],
+            [1.0, 1.0, 0.0, 1.0],
+            [0.0, 1.0, 0.0, 0.0],
+        ];
+        let mut out = Vec::new();
+        resample_segments(&sq, 8, &mut out);
+        assert_eq!(out.len(), 8);
+        assert_eq!(out[0], [0.25, 0.0]);
+        assert_eq!(out[1], [0.75, 0.0]);
+        assert_eq!(out[2], [1.0, 0.25]);
+        assert_eq!(out[7], [0.0, 0.25]);
+    }
+}
