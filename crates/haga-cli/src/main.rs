@@ -35,6 +35,8 @@ enum Command {
     Plot(cmd::plot::Args),
     /// Render silhouettes of a mocap sequence with the independent test renderer.
     Render(cmd::render::Args),
+    /// Print speed figures of the hot paths.
+    Bench(cmd::bench::Args),
 }
 
 /// How a command ended when it did not fail with an error.
@@ -55,6 +57,7 @@ fn main() -> ExitCode {
         Command::Learn(a) => cmd::learn::run(&ctx, a),
         Command::Plot(a) => cmd::plot::run(&ctx, a),
         Command::Render(a) => cmd::render::run(&ctx, a),
+        Command::Bench(a) => cmd::bench::run(&ctx, a),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

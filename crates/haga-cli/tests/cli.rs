@@ -226,3 +226,102 @@ fn learn_rejects_bad_parameters_with_exit_2() {
         .code(2)
         .stderr(predicate::str::contains("format_version"));
 }
+
+#[test]
+fn render_writes_frames_truth_and_metadata_deterministically() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a");
+    let b = dir.path().join("b");
+    for out in [&a, &b] {
+        haga()
+            .args([
+                "render",
+                "--asf",
+                "35.asf",
+                "--amc",
+                "35_17.amc",
+                "--every",
+                "20",
+            ])
+            .args(["--noise", "3", "--seed", "9", "--view-yaw", "45", "--out"])
+            .arg(out)
+            .assert()
+            .success()
+            .stdout(predicate::str::contains("rendered 9 frames"));
+    }
+    for k in 1..=9 {
+        let f = format!("frame_{k:05}.png");
+        let x = std::fs::read(a.join(&f)).unwrap();
+        assert_eq!(
+            x,
+            std::fs::read(b.join(&f)).unwrap(),
+            "{f} differs between runs"
+        );
+        let img = image::load_from_memory(&x).unwrap().to_luma8();
+        assert_eq!(img.dimensions(), (320, 240));
+    }
+    assert!(!a.join("frame_00010.png").exists());
+    let data = haga::data::locate_data(None).unwrap();
+    let skel = haga::mocap::Skeleton::from_asf_file(data.join("cmu/35.asf")).unwrap();
+    let truth = haga::mocap::Motion::from_amc_file(a.join("truth.amc"), &skel).unwrap();
+    let full = haga::mocap::Motion::from_amc_file(data.join("cmu/35_17.amc"), &skel).unwrap();
+    assert_eq!(truth.len(), 9);
+    assert_eq!(truth.frames[1], full.frames[20]);
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("render.json")).unwrap()).unwrap();
+    assert_eq!(info["source_frames"][1], 21);
+    assert_eq!(info["noise"], 3);
+    assert_eq!(info["seed"], 9);
+    assert_eq!(info["view"]["yaw_deg"], 45.0);
+    assert!(info["camera"]["position"].as_array().unwrap().len() == 3);
+    // Another seed changes the noise.
+    let c = dir.path().join("c");
+    haga()
+        .args([
+            "render",
+            "--asf",
+            "35.asf",
+            "--amc",
+            "35_17.amc",
+            "--every",
+            "20",
+        ])
+        .args(["--noise", "3", "--seed", "10", "--view-yaw", "45", "--out"])
+        .arg(&c)
+        .assert()
+        .success();
+    assert_ne!(
+        std::fs::read(a.join("frame_00001.png")).unwrap(),
+        std::fs::read(c.join("frame_00001.png")).unwrap()
+    );
+}
+
+#[test]
+fn render_rejects_bad_arguments() {
+    let dir = tempfile::tempdir().unwrap();
+    for extra in [
+        &["--size", "320"][..],
+        &["--size", "0x10"],
+        &["--noise", "4"],
+        &["--every", "0"],
+        &["--distance", "-1"],
+        &["--frames", "100..900"],
+    ] {
+        haga()
+            .args(["render", "--asf", "07.asf", "--amc", "07_01.amc", "--out"])
+            .arg(dir.path().join("r"))
+            .args(extra)
+            .assert()
+            .code(2);
+    }
+}
+
+#[test]
+fn bench_outline_prints_figures() {
+    haga()
+        .args(["bench", "outline", "--seconds", "0.2"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("outlines per second"))
+        .stdout(predicate::str::contains("frames per second"));
+}

@@ -1,5 +1,6 @@
 //! Subcommands and what they share: data lookup and file loading with context.
 
+pub mod bench;
 pub mod export_bvh;
 pub mod info;
 pub mod learn;

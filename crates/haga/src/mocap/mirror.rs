@@ -84,6 +84,31 @@ impl Mirror {
     }
 }
 
+/// A left–right symmetric copy of a skeleton: each right bone takes the mirrored direction,
+/// length and axis of its left counterpart, and midline bones are put in the mirror plane.
+/// On such a skeleton [`Mirror::mirror_pose`] gives exactly mirrored joint positions.
+pub fn symmetrized(skeleton: &Skeleton) -> Skeleton {
+    let mut s = skeleton.clone();
+    for b in 0..s.bones.len() {
+        if counterpart(&s, &s.bones[b].name).is_none() {
+            s.bones[b].direction[0] = 0.0;
+            s.bones[b].axis[1] = 0.0;
+            s.bones[b].axis[2] = 0.0;
+        }
+        let right = s.bones[b]
+            .name
+            .strip_prefix('l')
+            .and_then(|rest| s.bone_index(&format!("r{rest}")));
+        if let Some(r) = right {
+            let l = s.bones[b].clone();
+            s.bones[r].direction = [-l.direction[0], l.direction[1], l.direction[2]];
+            s.bones[r].length = l.length;
+            s.bones[r].axis = [l.axis[0], -l.axis[1], -l.axis[2]];
+        }
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -109,26 +134,7 @@ mod tests {
 
     #[test]
     fn mirrored_pose_has_mirrored_joint_positions_on_a_symmetric_skeleton() {
-        let mut s = skel();
-        // Make the skeleton exactly symmetric: right bones copy the mirrored left bones.
-        for b in 0..s.bones.len() {
-            if counterpart(&s, &s.bones[b].name).is_none() {
-                // Midline bones lie in the mirror plane.
-                s.bones[b].direction[0] = 0.0;
-                s.bones[b].axis[1] = 0.0;
-                s.bones[b].axis[2] = 0.0;
-            }
-            let right = s.bones[b]
-                .name
-                .strip_prefix('l')
-                .and_then(|rest| s.bone_index(&format!("r{rest}")));
-            if let Some(r) = right {
-                let l = s.bones[b].clone();
-                s.bones[r].direction = [-l.direction[0], l.direction[1], l.direction[2]];
-                s.bones[r].length = l.length;
-                s.bones[r].axis = [l.axis[0], -l.axis[1], -l.axis[2]];
-            }
-        }
+        let s = symmetrized(&skel());
         let m = Mirror::new(&s).unwrap();
         let fk = Kinematics::new(&s);
         let mut p = Pose::zero(&s);

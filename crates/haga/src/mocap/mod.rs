@@ -18,5 +18,5 @@ mod skeleton;
 
 pub use amc::{CMU_FRAME_RATE, Motion, Pose};
 pub use error::{MocapError, MocapErrorKind};
-pub use mirror::Mirror;
+pub use mirror::{Mirror, symmetrized};
 pub use skeleton::{AngleUnit, AxisOrder, Bone, Channel, DofEntry, Root, Skeleton, Units};

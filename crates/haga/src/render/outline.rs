@@ -44,7 +44,7 @@ pub struct OutlineParams {
 impl Default for OutlineParams {
     fn default() -> Self {
         Self {
-            cells: 50,
+            cells: 40,
             iso_sigmas: 1.5,
             points: 100,
         }
@@ -161,6 +161,8 @@ pub struct OutlineBuffers {
     pub points: Vec<[f64; 2]>,
     /// Kernel evaluations (grid node × bone) of the last outline, for diagnostics.
     pub evaluations: usize,
+    /// Per-bone table of the erf pair along the bone (working memory).
+    along: Vec<f32>,
 }
 
 impl OutlineBuffers {
@@ -307,6 +309,20 @@ impl OutlineModel {
         let amp =
             self.weight[b] * self.length3[b] * sigma * (std::f32::consts::PI / 2.0).sqrt() / len;
         let x_org = origin[0] - ax;
+        // The erf pair E(s) = erf((ℓ − s)/σ√2) + erf(s/σ√2) depends on the position s along
+        // the bone only: tabulate it once per bone at step ≤ σ/2 and interpolate per node.
+        let s_min = -reach;
+        let step = (0.5 * h).min(0.5 * sigma);
+        let inv_step = 1.0 / step;
+        let count = (((len + 2.0 * reach) * inv_step).ceil() as usize + 2).min(4096);
+        let last = count - 2;
+        let along = &mut buf.along;
+        along.clear();
+        along.extend((0..count).map(|k| {
+            let sk = s_min + k as f32 * step;
+            erf_fast((len - sk) * inv_s_sqrt2) + erf_fast(sk * inv_s_sqrt2)
+        }));
+        let along = &buf.along;
         for j in j0..=j1 {
             let qy = origin[1] + j as f32 * h - ay;
             // The nodes of this row that can lie within `reach` of the segment: inside the band
@@ -343,7 +359,7 @@ impl OutlineModel {
             // Along the row, s and the signed distance hh are linear in the node index, so
             // the Gaussian factor follows the recurrence e ← e·r, r ← r·q (no exp per node),
             // and the erf pair is 2 (within 4e-4) wherever both ends are > 3.5σ away.
-            let mut sv = qx * ux + qy * uy;
+            let sv = qx * ux + qy * uy;
             let ds = h * ux;
             let hh0 = qx * uy - qy * ux;
             let dhh = h * uy;
@@ -352,25 +368,20 @@ impl OutlineModel {
             let e1 = t.exp_neg(k * (hh0 + dhh) * (hh0 + dhh));
             let mut r = if e > 0.0 { e1 / e } else { 0.0 };
             let q = t.exp_neg(2.0 * k * dhh * dhh);
-            let inner = 2.5 * std::f32::consts::SQRT_2 * sigma;
+            let mut tau = (sv - s_min) * inv_step;
+            let dtau = ds * inv_step;
             for f in row.iter_mut() {
                 // A node above SATURATED stays inside whatever else is added (every term is
-                // positive): skip its erf work.
-                if *f > SATURATED {
-                    e *= r;
-                    r *= q;
-                    sv += ds;
-                    continue;
+                // positive): skip it.
+                if *f <= SATURATED {
+                    let k = (tau.max(0.0) as usize).min(last);
+                    let w = tau - k as f32;
+                    let erfs = along[k] + w * (along[k + 1] - along[k]);
+                    *f += amp * e * erfs;
                 }
-                let erfs = if sv > inner && len - sv > inner {
-                    2.0
-                } else {
-                    erf_fast((len - sv) * inv_s_sqrt2) + erf_fast(sv * inv_s_sqrt2)
-                };
-                *f += amp * e * erfs;
                 e *= r;
                 r *= q;
-                sv += ds;
+                tau += dtau;
             }
         }
     }
