@@ -53,6 +53,22 @@ impl Default for OutlineParams {
 
 const EXP_MAX: f32 = 16.0; // exp(−x) is tabulated on [0, EXP_MAX]; beyond it counts as 0
 const EXP_N: usize = 4096;
+/// One in 16.16 fixed point.
+const FIX: f32 = 65536.0;
+
+/// `⌈x⌉` for x ≥ 0 (as an index), without a libm call.
+#[inline(always)]
+fn ceil_index(x: f32) -> usize {
+    let i = x.max(0.0) as usize;
+    if (i as f32) < x { i + 1 } else { i }
+}
+
+/// `⌊x⌋` for x ≥ 0 (as an index; negative x gives 0).
+#[inline(always)]
+fn floor_index(x: f32) -> usize {
+    x.max(0.0) as usize
+}
+
 /// Field value beyond which a node is not refined further (it is inside for good; the
 /// marching-squares interpolation towards it moves by < 1 % of a cell).
 const SATURATED: f32 = 3.0;
@@ -284,10 +300,10 @@ impl OutlineModel {
         let inv2s2 = 1.0 / (2.0 * sigma * sigma);
         let inv_s_sqrt2 = 1.0 / (sigma * std::f32::consts::SQRT_2);
         let reach2 = reach * reach;
-        let i0 = (((ax.min(ax + dx) - reach - origin[0]) / h).floor().max(0.0)) as usize;
-        let i1 = ((((ax.max(ax + dx) + reach - origin[0]) / h).ceil()) as usize).min(nx - 1);
-        let j0 = (((ay.min(ay + dy) - reach - origin[1]) / h).floor().max(0.0)) as usize;
-        let j1 = ((((ay.max(ay + dy) + reach - origin[1]) / h).ceil()) as usize).min(ny - 1);
+        let i0 = floor_index((ax.min(ax + dx) - reach - origin[0]) / h);
+        let i1 = ceil_index((ax.max(ax + dx) + reach - origin[0]) / h).min(nx - 1);
+        let j0 = floor_index((ay.min(ay + dy) - reach - origin[1]) / h);
+        let j1 = ceil_index((ay.max(ay + dy) + reach - origin[1]) / h).min(ny - 1);
         let t = &self.tables;
         if len < 0.1 * sigma {
             // Foreshortened to (almost) a point: the whole 3D length sits at one place.
@@ -311,17 +327,23 @@ impl OutlineModel {
         let x_org = origin[0] - ax;
         // The erf pair E(s) = erf((ℓ − s)/σ√2) + erf(s/σ√2) depends on the position s along
         // the bone only: tabulate it once per bone at step ≤ σ/2 and interpolate per node.
+        // The lattice s_k = −reach + k·step spans [−reach, ℓ + reach] in exactly `m` steps, so
+        // ℓ − s_k = s_{m−k}: one erf per entry, E_k = g_k + g_{m−k}.
         let s_min = -reach;
-        let step = (0.5 * h).min(0.5 * sigma);
+        let span = len + 2.0 * reach;
+        let m = ((span / (0.5 * h).min(0.5 * sigma)).ceil() as usize).clamp(2, 4000);
+        let step = span / m as f32;
         let inv_step = 1.0 / step;
-        let count = (((len + 2.0 * reach) * inv_step).ceil() as usize + 2).min(4096);
-        let last = count - 2;
+        // The largest fixed-point coordinate whose cell k, k + 1 is inside the table.
+        let last_fix = ((m as i64) << 16) - 1;
         let along = &mut buf.along;
         along.clear();
-        along.extend((0..count).map(|k| {
-            let sk = s_min + k as f32 * step;
-            erf_fast((len - sk) * inv_s_sqrt2) + erf_fast(sk * inv_s_sqrt2)
-        }));
+        along.extend((0..=m).map(|k| erf_fast((s_min + k as f32 * step) * inv_s_sqrt2)));
+        for k in 0..=m / 2 {
+            let e = along[k] + along[m - k];
+            along[k] = e;
+            along[m - k] = e;
+        }
         let along = &buf.along;
         for j in j0..=j1 {
             let qy = origin[1] + j as f32 * h - ay;
@@ -349,7 +371,7 @@ impl OutlineModel {
             if hi < lo {
                 continue;
             }
-            let (c0, c1) = (lo.ceil() as usize, (hi.floor() as usize).min(i1));
+            let (c0, c1) = (ceil_index(lo), floor_index(hi).min(i1));
             if c1 < c0 {
                 continue;
             }
@@ -368,14 +390,16 @@ impl OutlineModel {
             let e1 = t.exp_neg(k * (hh0 + dhh) * (hh0 + dhh));
             let mut r = if e > 0.0 { e1 / e } else { 0.0 };
             let q = t.exp_neg(2.0 * k * dhh * dhh);
-            let mut tau = (sv - s_min) * inv_step;
-            let dtau = ds * inv_step;
+            // Table coordinate in 16.16 fixed point: integer steps along the row.
+            let mut tau = ((sv - s_min) * inv_step * FIX) as i64;
+            let dtau = (ds * inv_step * FIX) as i64;
             for f in row.iter_mut() {
                 // A node above SATURATED stays inside whatever else is added (every term is
                 // positive): skip it.
                 if *f <= SATURATED {
-                    let k = (tau.max(0.0) as usize).min(last);
-                    let w = tau - k as f32;
+                    let t = tau.clamp(0, last_fix);
+                    let k = (t >> 16) as usize;
+                    let w = (t & 0xFFFF) as f32 * (1.0 / FIX);
                     let erfs = along[k] + w * (along[k + 1] - along[k]);
                     *f += amp * e * erfs;
                 }
