@@ -13,6 +13,9 @@ pub enum Error {
     /// Rendering outlines or silhouettes.
     #[error(transparent)]
     Render(#[from] crate::render::RenderError),
+    /// Observations and shape contexts.
+    #[error(transparent)]
+    Shape(#[from] crate::shape::ShapeError),
     /// The data folder was not found.
     #[error(transparent)]
     Data(#[from] crate::data::DataNotFound),

@@ -7,15 +7,18 @@
 //! Modules in data-flow order (dependencies point one way only):
 //! [`mocap`] (ASF/AMC/BVH I/O) → [`kinematics`] (forward kinematics) → [`subspace`] (PCA,
 //! k-means, model file) → [`render`] (fitness outline, independent test renderer,
-//! overlays). Later stages ( shape contexts, fitness, optimizers, tracking, metrics) build on these.
+//! overlays) → [`shape`] (observations, shape contexts, χ² costs) → [`fitness`] (Eqs. 3–4).
+//! Later stages ( shape contexts, fitness, optimizers, tracking, metrics) build on these.
 #![deny(missing_docs)]
 
 pub mod data;
 mod error;
+pub mod fitness;
 pub mod io;
 pub mod kinematics;
 pub mod mocap;
 pub mod render;
+pub mod shape;
 pub mod subspace;
 
 pub use error::{Error, Result};

@@ -17,6 +17,27 @@ pub struct Args {
 
 #[derive(Debug, clap::Subcommand)]
 enum What {
+    /// Fitness figures (target: one full evaluation ≤ 50 µs on one core): shape contexts of
+    /// 100 points, the 100×100 Eq. (3) cost, and pose → outline → descriptors → cost, on
+    /// silhouettes of a walk rendered by the independent renderer (side view, noise 1).
+    Fitness {
+        /// Skeleton (ASF).
+        #[arg(long, default_value = "07.asf")]
+        asf: PathBuf,
+        /// Motion (AMC): the model is learned from it, silhouettes are rendered from it.
+        #[arg(long, default_value = "07_01.amc")]
+        amc: PathBuf,
+        /// Seconds to measure each figure.
+        #[arg(long, default_value_t = 2.0)]
+        seconds: f64,
+        /// Also write the pairs of 100-point sets (observation, model outline) as JSON for
+        /// the OpenCV peer benchmark (`bench/opencv_shape_context.py`).
+        #[arg(long, value_name = "FILE")]
+        dump_points: Option<PathBuf>,
+        /// Number of pairs to dump / cycle through.
+        #[arg(long, default_value_t = 40)]
+        pairs: usize,
+    },
     /// Outlines per second of the fitness body model (target ≥ 20,000 on one core), and the
     /// test renderer's frames per second.
     Outline {
@@ -52,6 +73,20 @@ fn time_for(secs: f64, mut f: impl FnMut(usize)) -> (usize, Duration) {
 /// Runs `haga bench`.
 pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     match args.what {
+        What::Fitness {
+            asf,
+            amc,
+            seconds,
+            dump_points,
+            pairs,
+        } => fitness(
+            ctx,
+            &asf,
+            &amc,
+            seconds,
+            dump_points.as_deref(),
+            pairs.max(1),
+        ),
         What::Outline {
             asf,
             amc,
@@ -131,4 +166,140 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             Ok(Outcome::Ok)
         }
     }
+}
+
+fn fitness(
+    ctx: &Context,
+    asf: &std::path::Path,
+    amc: &std::path::Path,
+    seconds: f64,
+    dump: Option<&std::path::Path>,
+    pairs: usize,
+) -> Result<Outcome> {
+    use haga::fitness::{Fitness, FitnessBuffers, FitnessParams};
+    use haga::kinematics::Kinematics;
+    use haga::render::silhouette::add_noise;
+    use haga::shape::{CostKind, Descriptors, Observation, ObserveParams, matching_cost};
+    use haga::subspace::{SubspaceParams, TrainingSet};
+    use rand::SeedableRng;
+    let (_, skel) = ctx.skeleton(asf)?;
+    let (_, motion) = ctx.motion(amc, &skel)?;
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+    let sub =
+        SubspaceParams::default().fit(&[TrainingSet::whole("train", &skel, &motion)], &mut rng)?;
+    let renderer = SilhouetteRenderer::new(&skel);
+    let (cam, _) = sequence_camera(&skel, &motion.frames, &ViewParams::default())?;
+    let fk = Kinematics::new(&skel);
+    let step = (motion.len() / pairs).max(1);
+    let mut obs = Vec::new();
+    let mut globals = Vec::new();
+    for f in (0..motion.len()).step_by(step).take(pairs) {
+        let pose = staged_pose(&motion.frames[f], true);
+        let mask = add_noise(&renderer.render(&pose, &cam)?, 1, &mut rng);
+        obs.push(Observation::from_mask(&mask, &ObserveParams::default())?);
+        globals.push(cam.pose_in_view(&pose, &fk).root_rotation);
+    }
+    // Model outlines of a nearby training pose (the typical case inside a search).
+    let model = OutlineModel::new(&skel, OutlineParams::default());
+    let mut ob = OutlineBuffers::default();
+    let mut model_points = Vec::new();
+    for (k, g) in globals.iter().enumerate() {
+        let mut p = motion.frames[(k * step + 3) % motion.len()].clone();
+        p.root_rotation = *g;
+        model_points.push(model.outline(&p, &mut ob)?.to_vec());
+    }
+    let params = haga::shape::ShapeContextParams::default();
+    let mut d = Descriptors::default();
+    let (n1, t1) = time_for(seconds, |i| {
+        let _ = params.compute(&model_points[i % model_points.len()], &mut d);
+    });
+    let descs: Vec<Descriptors> = model_points
+        .iter()
+        .map(|p| {
+            let mut d = Descriptors::default();
+            params.compute(p, &mut d).map(|_| d)
+        })
+        .collect::<Result<_, _>>()?;
+    let mut sink = 0.0;
+    let (n2, t2) = time_for(seconds, |i| {
+        let k = i % descs.len();
+        sink += matching_cost(&obs[k].descriptors, &descs[k], CostKind::Paper);
+    });
+    let (n2b, t2b) = time_for(seconds.min(1.0), |i| {
+        let k = i % descs.len();
+        sink += haga::shape::cost::cost_matrix(&obs[k].descriptors, &descs[k]).len() as f64;
+    });
+    let fits: Vec<Fitness> = obs
+        .iter()
+        .map(|o| Fitness::new(&sub, o, FitnessParams::default()))
+        .collect();
+    let mut fb = FitnessBuffers::default();
+    let mut failures = 0;
+    let (n3, t3) = time_for(seconds, |i| {
+        let k = i % fits.len();
+        let xs = &sub.coords[(k * step + 3) % sub.coords.len()];
+        match fits[k].cost_subspace(globals[k], xs, &mut fb) {
+            Ok(c) => sink += c,
+            Err(_) => failures += 1,
+        }
+    });
+    let us = |n: usize, t: Duration| t.as_secs_f64() * 1e6 / n as f64;
+    let mut out = String::new();
+    outln!(
+        out,
+        "fitness ({} silhouettes of {}, side view, noise 1, one thread)",
+        obs.len(),
+        amc.display()
+    );
+    outln!(
+        out,
+        "  shape contexts, 100 points     {:8.1} µs",
+        us(n1, t1)
+    );
+    outln!(
+        out,
+        "  Eq. (3) cost, 100 x 100        {:8.1} µs",
+        us(n2, t2)
+    );
+    outln!(
+        out,
+        "  full χ² matrix, 100 x 100      {:8.1} µs (no pruning, for comparison)",
+        us(n2b, t2b)
+    );
+    outln!(
+        out,
+        "  full evaluation                {:8.1} µs  (pose → outline → descriptors → cost)",
+        us(n3, t3)
+    );
+    outln!(
+        out,
+        "  evaluations per second         {:8.0}",
+        1e6 / us(n3, t3)
+    );
+    outln!(out, "  failed evaluations             {failures}");
+    outln!(
+        out,
+        "  target ≤ 50 µs per evaluation: {}",
+        if us(n3, t3) <= 50.0 { "met" } else { "NOT met" }
+    );
+    if let Some(path) = dump {
+        let pairs_json: Vec<_> = obs
+            .iter()
+            .zip(&model_points)
+            .map(|(o, m)| serde_json::json!({ "query": o.points, "candidate": m }))
+            .collect();
+        let text = serde_json::to_string(&serde_json::json!({
+            "description": "pairs of 100-point sets: query = silhouette boundary (pixels), candidate = model outline (ASF units)",
+            "haga_us_per_cost": us(n2, t2),
+            "haga_us_per_descriptor_pair": 2.0 * us(n1, t1),
+            "pairs": pairs_json,
+        }))?;
+        super::write_output(path, text.as_bytes())?;
+        outln!(out, "wrote {} ({} pairs)", path.display(), obs.len());
+    }
+    if sink.is_nan() {
+        outln!(out, "(a cost was NaN)");
+    }
+    super::print_stdout(&out)?;
+    Ok(Outcome::Ok)
 }

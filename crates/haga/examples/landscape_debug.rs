@@ -1,0 +1,43 @@
+//! Prints, per tested frame, the best pick and the pose distances (diagnostics).
+use haga::mocap::{Motion, Skeleton};
+use haga::render::silhouette::ViewParams;
+use haga::shape::landscape::landscape;
+use haga::subspace::{SubspaceParams, TrainingSet};
+use rand::SeedableRng;
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let d = haga::data::locate_data(None)?;
+    let skel = Skeleton::from_asf_file(d.join("cmu/07.asf"))?;
+    let walk = Motion::from_amc_file(d.join("cmu/07_01.amc"), &skel)?;
+    let sub = SubspaceParams::default().fit(
+        &[TrainingSet::whole("07_01", &skel, &walk)],
+        &mut rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1),
+    )?;
+    let noise: u8 = std::env::args()
+        .nth(1)
+        .map(|s| s.parse().unwrap_or(0))
+        .unwrap_or(0);
+    let t = std::time::Instant::now();
+    let r = landscape(&skel, &walk, &sub, &ViewParams::default(), noise, 1, 8, 4)?;
+    let el = t.elapsed().as_secs_f64();
+    let dist = |a: &[f64], b: &[f64]| {
+        a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum::<f64>() / a.len() as f64
+    };
+    for (f, b, tw) in &r.picks {
+        println!(
+            "{f:4} -> {b:4} (twin {tw:4}): D = {:.2}°, D(f±4) max = {:.2}°",
+            dist(&walk.frames[*b].joints, &walk.frames[*f].joints),
+            (f.saturating_sub(4)..=(f + 4).min(315))
+                .map(|k| dist(&walk.frames[k].joints, &walk.frames[*f].joints))
+                .fold(0.0, f64::max)
+        );
+    }
+    println!(
+        "strict {:.3} twin {:.3} pose {:.3} pose-twin {:.3}; {:.1} µs per evaluation",
+        r.strict,
+        r.twin_tolerant,
+        r.strict_pose,
+        r.twin_tolerant_pose,
+        el * 1e6 / (40.0 * 316.0)
+    );
+    Ok(())
+}

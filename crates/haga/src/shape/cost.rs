@@ -1,0 +1,242 @@
+//! χ² distances between shape contexts and the matching costs (paper Eq. 3).
+//!
+//! `χ²(g, h) = ½ Σ_k (g_k − h_k)² / (g_k + h_k)` over bins with `g_k + h_k > 0`.
+//! The paper's cost, Eq. (3), sums over the query (image) points the smallest χ² to any
+//! candidate (model) point; the fitness is Eq. (4), `C·exp(−cost)`.
+//!
+//! Speed: rows are padded to a multiple of 8 floats and summed with 8 independent
+//! accumulators, branch-free (`d² / (s + ε)`, exact for empty bins where d = s = 0). Because
+//! Eq. (3) needs only each query row's minimum, a candidate is skipped when the cheap lower
+//! bound `χ² ≥ L1² / 4` (Cauchy–Schwarz, for histograms summing to at most 1) already
+//! exceeds the row's best — checked first on the 12 angular-sector sums (L1 of sums ≤ L1),
+//! then on the full rows — and each row starts from the previous row's best candidate
+//! (neighbouring boundary points match neighbouring model points).
+
+use super::context::Descriptors;
+
+/// The χ² distance of two histograms, plainly (the reference formula).
+pub fn chi2(g: &[f32], h: &[f32]) -> f64 {
+    0.5 * g
+        .iter()
+        .zip(h)
+        .filter(|(a, b)| **a + **b > 0.0)
+        .map(|(&a, &b)| {
+            let (a, b) = (f64::from(a), f64::from(b));
+            (a - b) * (a - b) / (a + b)
+        })
+        .sum::<f64>()
+}
+
+/// χ² over padded rows (length a multiple of 8), 8 accumulators, branch-free.
+#[inline]
+pub fn chi2_fast(g: &[f32], h: &[f32]) -> f32 {
+    let mut acc = [0f32; 8];
+    for (a, b) in g.chunks_exact(8).zip(h.chunks_exact(8)) {
+        for k in 0..8 {
+            let d = a[k] - b[k];
+            acc[k] += d * d / (a[k] + b[k] + 1e-30);
+        }
+    }
+    0.5 * acc.iter().sum::<f32>()
+}
+
+/// χ² over padded rows, or any value ≥ `limit` as soon as a partial sum proves the result is
+/// at least `limit` (partial sums of non-negative terms are lower bounds). Chunks are taken
+/// from the end: the outer radial rings hold most of the mass and settle the question first.
+#[inline]
+pub fn chi2_bounded(g: &[f32], h: &[f32], limit: f32) -> f32 {
+    let twice = 2.0 * limit;
+    let mut total = 0f32;
+    let mut acc = [0f32; 8];
+    for (n, (a, b)) in g.rchunks_exact(8).zip(h.rchunks_exact(8)).enumerate() {
+        for k in 0..8 {
+            let d = a[k] - b[k];
+            acc[k] += d * d / (a[k] + b[k] + 1e-30);
+        }
+        if n % 2 == 1 {
+            total = acc.iter().sum();
+            if total >= twice {
+                return 0.5 * total;
+            }
+        }
+    }
+    if g.len() / 8 % 2 == 1 || total == 0.0 {
+        total = acc.iter().sum();
+    }
+    0.5 * total
+}
+
+/// L1 distance over padded rows, 8 accumulators.
+#[inline]
+fn l1(g: &[f32], h: &[f32]) -> f32 {
+    let mut acc = [0f32; 8];
+    for (a, b) in g.chunks_exact(8).zip(h.chunks_exact(8)) {
+        for k in 0..8 {
+            acc[k] += (a[k] - b[k]).abs();
+        }
+    }
+    acc.iter().sum()
+}
+
+/// Which matching cost to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CostKind {
+    /// Eq. (3): Σ over query points of the best candidate's χ² (the paper's; default).
+    #[default]
+    Paper,
+    /// Eq. (3) in both directions, summed.
+    Symmetric,
+    /// One-to-one assignment minimising the summed χ² (Hungarian), as in Belongie et al.
+    Assignment,
+}
+
+/// The matching cost of `query` (image) against `candidate` (model).
+pub fn matching_cost(query: &Descriptors, candidate: &Descriptors, kind: CostKind) -> f64 {
+    match kind {
+        CostKind::Paper => paper_cost(query, candidate),
+        CostKind::Symmetric => paper_cost(query, candidate) + paper_cost(candidate, query),
+        CostKind::Assignment => assignment_cost(query, candidate),
+    }
+}
+
+/// Eq. (3) with pruning: Σ_j min_u χ²(q_j, m_u).
+pub fn paper_cost(query: &Descriptors, candidate: &Descriptors) -> f64 {
+    debug_assert_eq!(query.stride, candidate.stride);
+    if candidate.len == 0 {
+        return f64::INFINITY;
+    }
+    let mut total = 0.0f64;
+    let mut start = 0usize;
+    for j in 0..query.len {
+        let q = query.row(j);
+        let mut best_u = start;
+        let mut best = chi2_fast(q, candidate.row(start));
+        let qs = query.sector_row(j);
+        for u in 0..candidate.len {
+            if u == start {
+                continue;
+            }
+            // Sector sums first (16 floats), then the full L1: both bound χ² from below.
+            let coarse = l1(qs, candidate.sector_row(u));
+            if coarse * coarse * 0.25 >= best {
+                continue;
+            }
+            let c = candidate.row(u);
+            let bound = l1(q, c);
+            if bound * bound * 0.25 >= best {
+                continue;
+            }
+            let v = chi2_bounded(q, c, best);
+            if v < best {
+                best = v;
+                best_u = u;
+            }
+        }
+        start = best_u;
+        total += f64::from(best);
+    }
+    total
+}
+
+/// The full χ² matrix, query rows × candidate columns.
+pub fn cost_matrix(query: &Descriptors, candidate: &Descriptors) -> Vec<f64> {
+    let mut m = Vec::with_capacity(query.len * candidate.len);
+    for j in 0..query.len {
+        for u in 0..candidate.len {
+            m.push(f64::from(chi2_fast(query.row(j), candidate.row(u))));
+        }
+    }
+    m
+}
+
+/// The one-to-one assignment cost (Hungarian algorithm on the χ² matrix). With unequal
+/// sizes every point of the smaller set is assigned. Hand-written: the maintained crate
+/// (`pathfinding`) needs integer weights.
+pub fn assignment_cost(query: &Descriptors, candidate: &Descriptors) -> f64 {
+    let (n, m) = (query.len, candidate.len);
+    if n == 0 || m == 0 {
+        return f64::INFINITY;
+    }
+    let full = cost_matrix(query, candidate);
+    // Rows must not outnumber columns: transpose if needed.
+    let (rows, cols, at): (usize, usize, Box<dyn Fn(usize, usize) -> f64>) = if n <= m {
+        (n, m, Box::new(|i, j| full[i * m + j]))
+    } else {
+        (m, n, Box::new(|i, j| full[j * m + i]))
+    };
+    hungarian(rows, cols, &*at)
+}
+
+/// Minimum-cost assignment of `n` rows to distinct columns among `m ≥ n` (shortest augmenting
+/// paths with potentials, O(n²m)).
+fn hungarian(n: usize, m: usize, a: &dyn Fn(usize, usize) -> f64) -> f64 {
+    let inf = f64::INFINITY;
+    let mut u = vec![0.0; n + 1];
+    let mut v = vec![0.0; m + 1];
+    let mut p = vec![0usize; m + 1]; // p[j] = row matched to column j (1-based), 0 = none
+    let mut way = vec![0usize; m + 1];
+    for i in 1..=n {
+        p[0] = i;
+        let mut j0 = 0;
+        let mut minv = vec![inf; m + 1];
+        let mut used = vec![false; m + 1];
+        loop {
+            used[j0] = true;
+            let i0 = p[j0];
+            let mut delta = inf;
+            let mut j1 = 0;
+            for j in 1..=m {
+                if !used[j] {
+                    let cur = a(i0 - 1, j - 1) - u[i0] - v[j];
+                    if cur < minv[j] {
+                        minv[j] = cur;
+                        way[j] = j0;
+                    }
+                    if minv[j] < delta {
+                        delta = minv[j];
+                        j1 = j;
+                    }
+                }
+            }
+            for j in 0..=m {
+                if used[j] {
+                    u[p[j]] += delta;
+                    v[j] -= delta;
+                } else {
+                    minv[j] -= delta;
+                }
+            }
+            j0 = j1;
+            if p[j0] == 0 {
+                break;
+            }
+        }
+        loop {
+            let j1 = way[j0];
+            p[j0] = p[j1];
+            j0 = j1;
+            if j0 == 0 {
+                break;
+            }
+        }
+    }
+    (1..=m)
+        .filter(|&j| p[j] != 0)
+        .map(|j| a(p[j] - 1, j - 1))
+        .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hungarian_solves_a_small_case() {
+        let c = [[4.0, 1.0, 3.0], [2.0, 0.0, 5.0], [3.0, 2.0, 2.0]];
+        let v = hungarian(3, 3, &|i, j| c[i][j]);
+        assert_eq!(v, 5.0); // 1 + 2 + 2
+        // Rectangular: 2 rows, 3 columns.
+        let v = hungarian(2, 3, &|i, j| c[i][j]);
+        assert_eq!(v, 3.0); // r0→c1 + r1→c0 = 1 + 2, or r0→c2 + r1→c1 = 3 + 0
+    }
+}

@@ -1,0 +1,121 @@
+//! The landscape check of issue 5: does the fitness rank the right training pose first?
+//!
+//! For silhouettes of a training motion rendered by the independent renderer, every training
+//! pose (with the true global rotation) is scored; the frame with the lowest cost should be
+//! the true frame, or its left–right twin (the training frame closest to the true pose's
+//! mirror: a side view cannot tell the legs apart), within a tolerance.
+
+use crate::fitness::{Fitness, FitnessBuffers, FitnessParams};
+use crate::kinematics::Kinematics;
+use crate::mocap::{Mirror, Motion, Skeleton};
+use crate::render::SilhouetteRenderer;
+use crate::render::silhouette::{ViewParams, add_noise, sequence_camera, staged_pose};
+use crate::shape::{Observation, ObserveParams};
+use crate::subspace::MotionSubspace;
+use rand::SeedableRng;
+
+/// The outcome for one noise level.
+///
+/// Walking repeats: 07_01 holds more than two gait cycles, so the same phase occurs about
+/// 130 frames apart and the best match may be the true phase in *another* cycle. Besides the
+/// index criteria (within `tolerance` frames of the true frame, or of its twin) the report
+/// therefore gives pose criteria: the best pose is at least as close to the truth (mean
+/// absolute joint-angle difference) as the truth's own neighbours within `tolerance` frames
+/// are — or, for the twin-tolerant figure, as close to the truth's mirror as the twin's
+/// neighbours are to the twin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LandscapeReport {
+    /// Frames tested.
+    pub frames: usize,
+    /// Fraction whose best training pose is within `tolerance` frames of the truth.
+    pub strict: f64,
+    /// Fraction within `tolerance` frames of the truth or of its left–right twin.
+    pub twin_tolerant: f64,
+    /// Fraction whose best pose is as close to the truth as its ±`tolerance` neighbours.
+    pub strict_pose: f64,
+    /// Fraction whose best pose is that close to the truth or to its mirror.
+    pub twin_tolerant_pose: f64,
+    /// Per tested frame: (true frame, best frame, twin frame), 0-based.
+    pub picks: Vec<(usize, usize, usize)>,
+}
+
+/// Runs the check on `motion` (the subspace's training motion), every `every`-th frame.
+#[allow(clippy::too_many_arguments)]
+pub fn landscape(
+    skeleton: &Skeleton,
+    motion: &Motion,
+    subspace: &MotionSubspace,
+    view: &ViewParams,
+    noise: u8,
+    seed: u64,
+    every: usize,
+    tolerance: usize,
+) -> crate::Result<LandscapeReport> {
+    let fk = Kinematics::new(skeleton);
+    let mirror = Mirror::new(skeleton)?;
+    let renderer = SilhouetteRenderer::new(skeleton);
+    let (cam, _) = sequence_camera(skeleton, &motion.frames, view)?;
+    let mut picks = Vec::new();
+    let (mut strict, mut twin_ok, mut strict_pose, mut twin_pose) = (0usize, 0, 0, 0);
+    let mut buf = FitnessBuffers::default();
+    let mut mirrored = vec![0.0; skeleton.joint_dof_count()];
+    for f in (0..motion.len()).step_by(every.max(1)) {
+        let pose = staged_pose(&motion.frames[f], view.follow);
+        let mask = renderer.render(&pose, &cam)?;
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed ^ f as u64);
+        let mask = add_noise(&mask, noise, &mut rng);
+        let obs = Observation::from_mask(&mask, &ObserveParams::default())?;
+        let fit = Fitness::new(subspace, &obs, FitnessParams::default());
+        let global = cam.pose_in_view(&pose, &fk).root_rotation;
+        let mut best = (f64::INFINITY, 0);
+        for (u, cand) in motion.frames.iter().enumerate() {
+            let c = fit.cost_joints(global, &cand.joints, &mut buf)?;
+            if c < best.0 {
+                best = (c, u);
+            }
+        }
+        mirror.mirror_joints_into(&motion.frames[f].joints, &mut mirrored);
+        let twin = (0..motion.len())
+            .min_by(|&a, &b| {
+                let d = |u: usize| -> f64 {
+                    motion.frames[u]
+                        .joints
+                        .iter()
+                        .zip(&mirrored)
+                        .map(|(x, y)| (x - y) * (x - y))
+                        .sum()
+                };
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap_or(f);
+        let near = |a: usize, b: usize| a.abs_diff(b) <= tolerance;
+        strict += usize::from(near(best.1, f));
+        twin_ok += usize::from(near(best.1, f) || near(best.1, twin));
+        let dist = |a: &[f64], b: &[f64]| -> f64 {
+            a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum::<f64>() / a.len().max(1) as f64
+        };
+        let spread = |c: usize, target: &[f64]| -> f64 {
+            let lo = c.saturating_sub(tolerance);
+            let hi = (c + tolerance).min(motion.len() - 1);
+            (lo..=hi)
+                .map(|k| dist(&motion.frames[k].joints, target))
+                .fold(0.0, f64::max)
+        };
+        let chosen = &motion.frames[best.1].joints;
+        let truth = &motion.frames[f].joints;
+        let ok_pose = dist(chosen, truth) <= spread(f, truth);
+        let ok_twin = dist(chosen, &mirrored) <= spread(twin, &mirrored);
+        strict_pose += usize::from(ok_pose);
+        twin_pose += usize::from(ok_pose || ok_twin);
+        picks.push((f, best.1, twin));
+    }
+    let n = picks.len().max(1) as f64;
+    Ok(LandscapeReport {
+        frames: picks.len(),
+        strict: strict as f64 / n,
+        twin_tolerant: twin_ok as f64 / n,
+        strict_pose: strict_pose as f64 / n,
+        twin_tolerant_pose: twin_pose as f64 / n,
+        picks,
+    })
+}

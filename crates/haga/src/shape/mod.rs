@@ -1,0 +1,48 @@
+//! Shape contexts and matching costs (paper §3, Eqs. 3–4).
+//!
+//! * [`observe`]: a silhouette mask → the largest connected component → its boundary contours
+//!   (outer and holes, imageproc's border follower) → `r` points evenly spaced along the total
+//!   boundary length (the query shape `S_query`).
+//! * [`context`]: log-polar shape-context histograms (12 angular × 5 radial bins, Belongie et
+//!   al. 2002) in a padded, SIMD-friendly layout.
+//! * [`cost`]: χ² distances and the matching costs: the paper's Eq. (3) (each query point to
+//!   its best candidate, the default), the symmetric version and the one-to-one assignment
+//!   cost (Hungarian, as in Belongie).
+//!
+//! Shape contexts and the matching costs are hand-written: no maintained Rust crate offers
+//! them (OpenCV's extractor is the peer benchmark, see `bench/`).
+
+pub mod context;
+pub mod cost;
+pub mod landscape;
+pub mod observe;
+
+pub use context::{Descriptors, ShapeContextParams};
+pub use cost::{CostKind, chi2, matching_cost};
+pub use observe::{Observation, ObserveParams};
+
+/// Errors of the shape module.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ShapeError {
+    /// The image could not be read.
+    #[error("{path}: {message}")]
+    Image {
+        /// The image file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// No foreground pixel.
+    #[error("the mask has no foreground (no pixel above the threshold {0})")]
+    EmptyMask(u8),
+    /// Every pixel is foreground: there is no boundary to describe.
+    #[error("the mask is all foreground: no silhouette boundary")]
+    FullMask,
+    /// Too few points for shape contexts.
+    #[error("need at least 2 points for shape contexts, got {0}")]
+    TooFewPoints(usize),
+    /// A parameter is out of range.
+    #[error("invalid shape parameter: {0}")]
+    InvalidParameter(String),
+}

@@ -1,0 +1,150 @@
+//! The observed side, once per image: mask → largest component → boundary → r points.
+
+use super::ShapeError;
+use super::context::{Descriptors, ShapeContextParams};
+use image::{GrayImage, Luma};
+use imageproc::region_labelling::{Connectivity, connected_components};
+use std::path::Path;
+
+/// Parameters of [`Observation::from_mask`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObserveParams {
+    /// Foreground is a grey value strictly above this (RGB images are converted to luma).
+    pub threshold: u8,
+    /// Number of boundary points `r` (the paper: 100).
+    pub points: usize,
+    /// Shape-context parameters.
+    pub context: ShapeContextParams,
+}
+
+impl Default for ObserveParams {
+    fn default() -> Self {
+        Self {
+            threshold: 127,
+            points: 100,
+            context: ShapeContextParams::default(),
+        }
+    }
+}
+
+/// A prepared observation: the query shape and its descriptors, computed once per image.
+#[derive(Debug, Clone)]
+pub struct Observation {
+    /// The `r` boundary points (pixels: x right, y down; pixel centres at +0.5).
+    pub points: Vec<[f64; 2]>,
+    /// Their shape contexts.
+    pub descriptors: Descriptors,
+    /// Foreground pixels of the kept (largest) component.
+    pub area: usize,
+    /// How many other connected components were dropped.
+    pub dropped_components: usize,
+    /// Total boundary length in pixels (outer contour and holes).
+    pub boundary_length: f64,
+    /// The kept component as a binary mask.
+    pub mask: GrayImage,
+}
+
+impl Observation {
+    /// Reads a PNG/JPEG mask (grey or colour) and prepares it.
+    pub fn from_file(path: &Path, params: &ObserveParams) -> Result<Self, ShapeError> {
+        let img = image::open(path).map_err(|e| ShapeError::Image {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        Self::from_mask(&img.to_luma8(), params)
+    }
+
+    /// Prepares a grey mask: threshold, largest 8-connected component, its boundary contours
+    /// (outer and holes), `points` samples evenly spaced along their total length, shape
+    /// contexts.
+    pub fn from_mask(mask: &GrayImage, params: &ObserveParams) -> Result<Self, ShapeError> {
+        params.context.check()?;
+        if params.points < 2 {
+            return Err(ShapeError::TooFewPoints(params.points));
+        }
+        let (w, h) = mask.dimensions();
+        let binary = GrayImage::from_fn(w, h, |x, y| {
+            Luma([if mask.get_pixel(x, y).0[0] > params.threshold {
+                255
+            } else {
+                0
+            }])
+        });
+        let fg = binary.pixels().filter(|p| p.0[0] > 0).count();
+        if fg == 0 {
+            return Err(ShapeError::EmptyMask(params.threshold));
+        }
+        if fg == (w as usize) * (h as usize) {
+            return Err(ShapeError::FullMask);
+        }
+        let labels = connected_components(&binary, Connectivity::Eight, Luma([0u8]));
+        let mut counts: Vec<usize> = Vec::new();
+        for p in labels.pixels() {
+            let l = p.0[0] as usize;
+            if l > 0 {
+                if counts.len() <= l {
+                    counts.resize(l + 1, 0);
+                }
+                counts[l] += 1;
+            }
+        }
+        // Largest component; ties go to the lowest label (deterministic).
+        let (best, area) = counts
+            .iter()
+            .enumerate()
+            .skip(1)
+            .fold((0, 0), |acc, (l, &c)| if c > acc.1 { (l, c) } else { acc });
+        let dropped = counts.iter().skip(1).filter(|&&c| c > 0).count() - 1;
+        let kept = GrayImage::from_fn(w, h, |x, y| {
+            Luma([if labels.get_pixel(x, y).0[0] as usize == best {
+                255
+            } else {
+                0
+            }])
+        });
+        // Border following (Suzuki–Abe) gives the outer contour and every hole.
+        let contours = imageproc::contours::find_contours::<i32>(&kept);
+        let mut segments: Vec<[f32; 4]> = Vec::new();
+        for c in &contours {
+            let pts = &c.points;
+            if pts.len() < 2 {
+                continue;
+            }
+            for k in 0..pts.len() {
+                let a = pts[k];
+                let b = pts[(k + 1) % pts.len()];
+                segments.push([
+                    a.x as f32 + 0.5,
+                    a.y as f32 + 0.5,
+                    b.x as f32 + 0.5,
+                    b.y as f32 + 0.5,
+                ]);
+            }
+        }
+        let boundary_length: f64 = segments
+            .iter()
+            .map(|s| f64::from((s[2] - s[0]).hypot(s[3] - s[1])))
+            .sum();
+        let mut points = Vec::with_capacity(params.points);
+        if boundary_length > 0.0 {
+            crate::render::outline::resample_segments(&segments, params.points, &mut points);
+        } else {
+            // A single pixel: its centre, repeated.
+            let p = contours
+                .first()
+                .and_then(|c| c.points.first())
+                .map_or([0.5, 0.5], |p| [f64::from(p.x) + 0.5, f64::from(p.y) + 0.5]);
+            points = vec![p; params.points];
+        }
+        let mut descriptors = Descriptors::default();
+        params.context.compute(&points, &mut descriptors)?;
+        Ok(Self {
+            points,
+            descriptors,
+            area,
+            dropped_components: dropped,
+            boundary_length,
+            mask: kept,
+        })
+    }
+}

@@ -1,0 +1,172 @@
+//! Shape contexts, χ² costs and observations: invariances, exactness of the fast paths,
+//! typed errors, and the fitness landscape on real data.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
+
+mod common;
+
+use haga::shape::context::{Descriptors, ShapeContextParams};
+use haga::shape::cost::{CostKind, chi2, chi2_fast, cost_matrix, matching_cost};
+use haga::shape::{Observation, ObserveParams, ShapeError};
+use image::{GrayImage, Luma};
+use proptest::prelude::*;
+
+fn blob(seed: f64) -> Vec<[f64; 2]> {
+    (0..100)
+        .map(|i| {
+            let t = i as f64 / 100.0 * std::f64::consts::TAU;
+            let r = 1.0 + 0.3 * (3.0 * t + seed).sin() + 0.1 * (7.0 * t).cos();
+            [r * t.cos() * 40.0 + 100.0, r * t.sin() * 70.0 + 80.0]
+        })
+        .collect()
+}
+
+fn describe(p: &[[f64; 2]]) -> Descriptors {
+    let mut d = Descriptors::default();
+    ShapeContextParams::default().compute(p, &mut d).unwrap();
+    d
+}
+
+#[test]
+fn identical_sets_cost_zero() {
+    let d = describe(&blob(0.0));
+    for kind in [CostKind::Paper, CostKind::Symmetric, CostKind::Assignment] {
+        assert!(matching_cost(&d, &d, kind).abs() < 1e-9, "{kind:?}");
+    }
+    assert!(matching_cost(&d, &describe(&blob(1.0)), CostKind::Paper) > 1.0);
+}
+
+#[test]
+fn cost_is_invariant_to_translation_and_uniform_scale() {
+    let a = blob(0.0);
+    let b = blob(0.7);
+    let base = matching_cost(&describe(&a), &describe(&b), CostKind::Paper);
+    for (s, tx, ty) in [(1.0, 13.0, -7.5), (2.5, 0.0, 0.0), (0.37, -40.0, 99.0)] {
+        let t: Vec<[f64; 2]> = b.iter().map(|p| [s * p[0] + tx, s * p[1] + ty]).collect();
+        let c = matching_cost(&describe(&a), &describe(&t), CostKind::Paper);
+        assert!((c - base).abs() < 1e-5, "scale {s}: {c} vs {base}");
+    }
+}
+
+#[test]
+fn fast_chi2_and_pruned_cost_equal_the_plain_formula() {
+    let qa = describe(&blob(0.0));
+    let qb = describe(&blob(2.0));
+    for i in 0..100 {
+        for j in (0..100).step_by(7) {
+            let (g, h) = (qa.row(i), qb.row(j));
+            assert!((f64::from(chi2_fast(g, h)) - chi2(g, h)).abs() < 1e-6);
+        }
+    }
+    // Pruned Eq. (3) = brute-force row minima.
+    let m = cost_matrix(&qa, &qb);
+    let brute: f64 = (0..100)
+        .map(|j| {
+            (0..100)
+                .map(|u| m[j * 100 + u])
+                .fold(f64::INFINITY, f64::min)
+        })
+        .sum();
+    let fast = matching_cost(&qa, &qb, CostKind::Paper);
+    assert!((fast - brute).abs() < 1e-4, "{fast} vs {brute}");
+    // Assignment ≥ the paper's cost (each row's minimum is a lower bound).
+    assert!(matching_cost(&qa, &qb, CostKind::Assignment) >= fast - 1e-6);
+}
+
+proptest! {
+    #[test]
+    fn chi2_is_symmetric_and_non_negative(
+        a in proptest::collection::vec(0.0f32..1.0, 64),
+        b in proptest::collection::vec(0.0f32..1.0, 64),
+    ) {
+        let (sa, sb): (f32, f32) = (a.iter().sum(), b.iter().sum());
+        let g: Vec<f32> = a.iter().map(|v| v / sa.max(1e-6)).collect();
+        let h: Vec<f32> = b.iter().map(|v| v / sb.max(1e-6)).collect();
+        let x = chi2(&g, &h);
+        prop_assert!(x >= 0.0);
+        prop_assert!((x - chi2(&h, &g)).abs() < 1e-9);
+        prop_assert!((f64::from(chi2_fast(&g, &h)) - x).abs() < 1e-5);
+        prop_assert!(chi2(&g, &g).abs() < 1e-12);
+    }
+
+    #[test]
+    fn shape_contexts_ignore_translation_and_scale(
+        s in 0.1f64..10.0, tx in -500.0f64..500.0, ty in -500.0f64..500.0, seed in 0.0f64..6.0
+    ) {
+        let a = blob(seed);
+        let t: Vec<[f64; 2]> = a.iter().map(|p| [s * p[0] + tx, s * p[1] + ty]).collect();
+        let (da, dt) = (describe(&a), describe(&t));
+        let diff = da.data.iter().zip(&dt.data).filter(|(x, y)| (*x - *y).abs() > 1e-6).count();
+        // A pair within rounding of a bin border may flip bins under the transform; each flip
+        // changes at most 4 entries. Allow 4 flips of the 9,900 ordered pairs.
+        prop_assert!(diff <= 16, "{diff} bins differ");
+    }
+}
+
+fn disc_mask(w: u32, h: u32, discs: &[(f64, f64, f64)], holes: &[(f64, f64, f64)]) -> GrayImage {
+    GrayImage::from_fn(w, h, |x, y| {
+        let (px, py) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+        let inside = |c: &(f64, f64, f64)| (px - c.0).powi(2) + (py - c.1).powi(2) <= c.2 * c.2;
+        Luma([if discs.iter().any(inside) && !holes.iter().any(inside) {
+            255
+        } else {
+            0
+        }])
+    })
+}
+
+#[test]
+fn observation_keeps_the_largest_component_and_its_holes() {
+    let m = disc_mask(
+        200,
+        200,
+        &[(100.0, 100.0, 60.0), (20.0, 20.0, 8.0), (180.0, 20.0, 5.0)],
+        &[(100.0, 100.0, 25.0)],
+    );
+    let o = Observation::from_mask(&m, &ObserveParams::default()).unwrap();
+    assert_eq!(o.dropped_components, 2);
+    assert_eq!(o.points.len(), 100);
+    // Outer + hole circumference ≈ 2π(60 + 25) (digital contours run a little short).
+    let want = std::f64::consts::TAU * 85.0;
+    assert!(
+        (o.boundary_length - want).abs() < 0.12 * want,
+        "{} vs {want}",
+        o.boundary_length
+    );
+    // Some samples lie on the hole.
+    let near_hole = o
+        .points
+        .iter()
+        .filter(|p| ((p[0] - 100.0).hypot(p[1] - 100.0) - 25.0).abs() < 3.0)
+        .count();
+    assert!(
+        (20..=40).contains(&near_hole),
+        "{near_hole} points on the hole"
+    );
+}
+
+#[test]
+fn empty_and_full_masks_are_typed_errors() {
+    let p = ObserveParams::default();
+    let empty = GrayImage::new(50, 40);
+    assert!(matches!(
+        Observation::from_mask(&empty, &p),
+        Err(ShapeError::EmptyMask(127))
+    ));
+    let full = GrayImage::from_pixel(50, 40, Luma([255]));
+    assert!(matches!(
+        Observation::from_mask(&full, &p),
+        Err(ShapeError::FullMask)
+    ));
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.png");
+    std::fs::write(&bad, b"not a png").unwrap();
+    let e = Observation::from_file(&bad, &p).unwrap_err();
+    assert!(e.to_string().contains("bad.png"), "{e}");
+    // RGB and JPEG inputs are read through luma.
+    let m = disc_mask(60, 60, &[(30.0, 30.0, 20.0)], &[]);
+    let rgb = image::DynamicImage::ImageLuma8(m).to_rgb8();
+    let path = dir.path().join("rgb.png");
+    rgb.save(&path).unwrap();
+    assert!(Observation::from_file(&path, &p).is_ok());
+}
