@@ -1,4 +1,7 @@
-//! Prints, per tested frame, the best pick and the pose distances (diagnostics).
+//! The landscape check of issue 5 at one noise level: per tested frame the best training
+//! pick and pose distances, then the summary.
+//!
+//! Run: `cargo run --release -p haga --example landscape_debug -- NOISE`
 use haga::mocap::{Motion, Skeleton};
 use haga::render::silhouette::ViewParams;
 use haga::shape::landscape::landscape;
@@ -32,11 +35,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     println!(
-        "strict {:.3} twin {:.3} pose {:.3} pose-twin {:.3}; {:.1} µs per evaluation",
+        "noise {noise}: index strict {:.3} twin {:.3}; cycle-aware strict {:.3} twin {:.3}; \
+         best pose off by {:.2}° mean, {:.2}° worst; {:.1} µs per evaluation",
         r.strict,
         r.twin_tolerant,
         r.strict_pose,
         r.twin_tolerant_pose,
+        r.mean_pick_deg,
+        r.worst_pick_deg,
         el * 1e6 / (40.0 * 316.0)
     );
     Ok(())

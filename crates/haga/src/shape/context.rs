@@ -169,7 +169,7 @@ impl ShapeContextParams {
         let (t30, t60) = (30f64.to_radians().tan(), 60f64.to_radians().tan());
         let a = self.angular;
         let half = a / 2;
-        let even = a % 2 == 0;
+        let even = a.is_multiple_of(2);
         let mut k = 0;
         for i in 0..n {
             for j in i + 1..n {

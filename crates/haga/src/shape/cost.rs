@@ -159,12 +159,11 @@ pub fn assignment_cost(query: &Descriptors, candidate: &Descriptors) -> f64 {
     }
     let full = cost_matrix(query, candidate);
     // Rows must not outnumber columns: transpose if needed.
-    let (rows, cols, at): (usize, usize, Box<dyn Fn(usize, usize) -> f64>) = if n <= m {
-        (n, m, Box::new(|i, j| full[i * m + j]))
+    if n <= m {
+        hungarian(n, m, &|i, j| full[i * m + j])
     } else {
-        (m, n, Box::new(|i, j| full[j * m + i]))
-    };
-    hungarian(rows, cols, &*at)
+        hungarian(m, n, &|i, j| full[j * m + i])
+    }
 }
 
 /// Minimum-cost assignment of `n` rows to distinct columns among `m ≥ n` (shortest augmenting

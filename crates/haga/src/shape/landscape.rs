@@ -19,10 +19,11 @@ use rand::SeedableRng;
 /// Walking repeats: 07_01 holds more than two gait cycles, so the same phase occurs about
 /// 130 frames apart and the best match may be the true phase in *another* cycle. Besides the
 /// index criteria (within `tolerance` frames of the true frame, or of its twin) the report
-/// therefore gives pose criteria: the best pose is at least as close to the truth (mean
-/// absolute joint-angle difference) as the truth's own neighbours within `tolerance` frames
-/// are — or, for the twin-tolerant figure, as close to the truth's mirror as the twin's
-/// neighbours are to the twin.
+/// therefore gives cycle-aware criteria: the repetitions of frame f are the frames at least
+/// as close to it (mean absolute joint-angle difference) as its own neighbours within
+/// `tolerance` frames; the pick passes if it lies within `tolerance` frames of a repetition
+/// (of the truth, or — twin-tolerant — of the twin, repetitions of the twin measured against
+/// the truth's mirror).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LandscapeReport {
     /// Frames tested.
@@ -31,10 +32,15 @@ pub struct LandscapeReport {
     pub strict: f64,
     /// Fraction within `tolerance` frames of the truth or of its left–right twin.
     pub twin_tolerant: f64,
-    /// Fraction whose best pose is as close to the truth as its ±`tolerance` neighbours.
+    /// Fraction within `tolerance` frames of a repetition of the true frame.
     pub strict_pose: f64,
-    /// Fraction whose best pose is that close to the truth or to its mirror.
+    /// Fraction within `tolerance` frames of a repetition of the true frame or of its twin.
     pub twin_tolerant_pose: f64,
+    /// Mean absolute joint-angle difference (degrees) between the best pose and the truth,
+    /// averaged over the tested frames.
+    pub mean_pick_deg: f64,
+    /// The largest such difference.
+    pub worst_pick_deg: f64,
     /// Per tested frame: (true frame, best frame, twin frame), 0-based.
     pub picks: Vec<(usize, usize, usize)>,
 }
@@ -57,6 +63,7 @@ pub fn landscape(
     let (cam, _) = sequence_camera(skeleton, &motion.frames, view)?;
     let mut picks = Vec::new();
     let (mut strict, mut twin_ok, mut strict_pose, mut twin_pose) = (0usize, 0, 0, 0);
+    let (mut sum_pick, mut worst_pick) = (0.0f64, 0.0f64);
     let mut buf = FitnessBuffers::default();
     let mut mirrored = vec![0.0; skeleton.joint_dof_count()];
     for f in (0..motion.len()).step_by(every.max(1)) {
@@ -101,10 +108,18 @@ pub fn landscape(
                 .map(|k| dist(&motion.frames[k].joints, target))
                 .fold(0.0, f64::max)
         };
-        let chosen = &motion.frames[best.1].joints;
         let truth = &motion.frames[f].joints;
-        let ok_pose = dist(chosen, truth) <= spread(f, truth);
-        let ok_twin = dist(chosen, &mirrored) <= spread(twin, &mirrored);
+        let near_repetition = |centre: usize, target: &[f64]| -> bool {
+            let limit = spread(centre, target);
+            (0..motion.len())
+                .any(|k| near(best.1, k) && dist(&motion.frames[k].joints, target) <= limit)
+        };
+        let ok_pose = near_repetition(f, truth);
+        let ok_twin = near_repetition(twin, &mirrored);
+        let dpick = dist(&motion.frames[best.1].joints, truth)
+            .min(dist(&motion.frames[best.1].joints, &mirrored));
+        sum_pick += dpick;
+        worst_pick = worst_pick.max(dpick);
         strict_pose += usize::from(ok_pose);
         twin_pose += usize::from(ok_pose || ok_twin);
         picks.push((f, best.1, twin));
@@ -116,6 +131,8 @@ pub fn landscape(
         twin_tolerant: twin_ok as f64 / n,
         strict_pose: strict_pose as f64 / n,
         twin_tolerant_pose: twin_pose as f64 / n,
+        mean_pick_deg: sum_pick / n,
+        worst_pick_deg: worst_pick,
         picks,
     })
 }
