@@ -171,24 +171,25 @@ impl ShapeContextParams {
         let half = a / 2;
         let even = a.is_multiple_of(2);
         let mut k = 0;
+        // Plain slices, so the loop keeps pointers in registers.
+        let scratch: &[[f64; 3]] = &out.scratch;
+        let data: &mut [f32] = &mut out.data;
+        let inner_edges = &edges2[..self.radial - 1];
         for i in 0..n {
             for j in i + 1..n {
-                let [dx, dy, d2] = out.scratch[k];
+                let [dx, dy, d2] = scratch[k];
                 k += 1;
                 if d2 >= outer2 {
                     continue;
                 }
-                let rb: usize = edges2[..self.radial - 1]
-                    .iter()
-                    .map(|&e| usize::from(d2 >= e))
-                    .sum();
+                let rb: usize = inner_edges.iter().map(|&e| usize::from(d2 >= e)).sum();
                 let ab = if fast {
                     angular_bin_12(dx, dy, t30, t60)
                 } else {
                     let th = dy.atan2(dx).rem_euclid(std::f64::consts::TAU);
                     ((th / std::f64::consts::TAU * a as f64) as usize).min(a - 1)
                 };
-                out.data[i * stride + rb * a + ab] += 1.0;
+                data[i * stride + rb * a + ab] += 1.0;
                 // The reverse vector: the opposite angular bin (exact for even counts).
                 let back = if even {
                     (ab + half) % a
@@ -196,7 +197,7 @@ impl ShapeContextParams {
                     let th = (-dy).atan2(-dx).rem_euclid(std::f64::consts::TAU);
                     ((th / std::f64::consts::TAU * a as f64) as usize).min(a - 1)
                 };
-                out.data[j * stride + rb * a + back] += 1.0;
+                data[j * stride + rb * a + back] += 1.0;
             }
         }
         out.sectors.clear();
