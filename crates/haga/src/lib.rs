@@ -7,7 +7,7 @@
 //! Modules in data-flow order (dependencies point one way only):
 //! [`mocap`] (ASF/AMC/BVH I/O) → [`kinematics`] (forward kinematics) → [`subspace`] (PCA,
 //! k-means, model file) → [`render`] (fitness outline, independent test renderer,
-//! overlays) → [`shape`] (observations, shape contexts, χ² costs) → [`fitness`] (Eqs. 3–4).
+//! overlays) → [`shape`] (observations, shape contexts, χ² costs) → [`fitness`] (Eqs. 3–4) → [`optim`] (AGA, HAGA, baselines behind one trait).
 //! Later stages ( shape contexts, fitness, optimizers, tracking, metrics) build on these.
 #![deny(missing_docs)]
 
@@ -17,6 +17,7 @@ pub mod fitness;
 pub mod io;
 pub mod kinematics;
 pub mod mocap;
+pub mod optim;
 pub mod render;
 pub mod shape;
 pub mod subspace;

@@ -1,0 +1,363 @@
+//! The annealed genetic algorithm (paper §4.1, Table 2): a (1+1) evolution of one
+//! chromosome by five operators, restarted `S_t` times.
+//!
+//! Pseudocode (the paper's, with its names): for `s_t = 1..S_t`: a random chromosome; then,
+//! while fewer than `N_t` consecutive non-improving passes: `E_t` evolution steps, each
+//! evaluated; a pass that improves the best resets the counter. The best chromosome of all
+//! runs is the result.
+//!
+//! Choices where the paper is silent (all parameters):
+//! * **Operator schedule**: step `e` of a pass applies operator `e mod 5` in Table 2 order
+//!   (exchange, segment reversion, segment shift, point mutation, segment mutation), so
+//!   `E_t = 5` uses each operator once per pass (`all_operators_per_step` applies all five,
+//!   in order, at every step instead).
+//! * **Acceptance**: elitist — the offspring replaces the parent when it is not worse
+//!   ([`Acceptance::Elitist`]); [`Acceptance::Annealed`] also accepts a worse one with a
+//!   fixed probability (simulated annealing without a temperature schedule; the restarts do
+//!   the escaping in the paper's scheme).
+//! * **Mutation**: new genes are drawn uniformly in (0, 1) ([`Mutation::Uniform`], the
+//!   paper's "new genes"); [`Mutation::Gaussian`] perturbs them instead (clamped).
+//! * Positions for the segment operators are two distinct random genes `i < j`; with one
+//!   gene the permuting operators do nothing and only mutations act.
+
+use super::{CostFunction, Observer, OptimError, OptimResult, Optimizer, Problem, result_of};
+use rand::{Rng, RngExt};
+
+/// Acceptance of an offspring.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Acceptance {
+    /// Keep the offspring when it is not worse than the parent.
+    Elitist,
+    /// Also keep a worse offspring with this probability.
+    Annealed {
+        /// Probability of accepting a worse offspring.
+        p_worse: f64,
+    },
+}
+
+/// How mutated genes are drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Mutation {
+    /// Uniformly in (0, 1).
+    Uniform,
+    /// The old gene plus N(0, σ²), clamped to [0, 1].
+    Gaussian(f64),
+}
+
+/// Parameters of [`Aga`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AgaParams {
+    /// `S_t`, the number of annealing runs ("stop criterion").
+    pub stop: usize,
+    /// `N_t`, consecutive non-improving passes that end a run ("termination condition").
+    pub termination: usize,
+    /// `E_t`, evolution steps per pass ("times for searching an equilibrium state").
+    pub equilibrium: usize,
+    /// Acceptance rule.
+    pub acceptance: Acceptance,
+    /// Mutation distribution.
+    pub mutation: Mutation,
+    /// Apply all five operators at every step instead of one per step.
+    pub all_operators_per_step: bool,
+}
+
+impl Default for AgaParams {
+    /// The paper's static-image settings: `S_t = 3, N_t = 3, E_t = 5`.
+    fn default() -> Self {
+        Self {
+            stop: 3,
+            termination: 3,
+            equilibrium: 5,
+            acceptance: Acceptance::Elitist,
+            mutation: Mutation::Uniform,
+            all_operators_per_step: false,
+        }
+    }
+}
+
+impl AgaParams {
+    /// Checks the parameters.
+    pub fn check(&self) -> Result<(), OptimError> {
+        if self.stop == 0 || self.termination == 0 || self.equilibrium == 0 {
+            return Err(OptimError::InvalidParameter(
+                "S_t, N_t and E_t must be at least 1".into(),
+            ));
+        }
+        if let Acceptance::Annealed { p_worse } = self.acceptance
+            && !(0.0..=1.0).contains(&p_worse)
+        {
+            return Err(OptimError::InvalidParameter(format!(
+                "acceptance probability {p_worse} outside [0, 1]"
+            )));
+        }
+        if let Mutation::Gaussian(s) = self.mutation
+            && !(s > 0.0 && s.is_finite())
+        {
+            return Err(OptimError::InvalidParameter(format!("mutation σ {s}")));
+        }
+        Ok(())
+    }
+}
+
+/// Two distinct positions `i < j` in `0..n` (n ≥ 2).
+fn two<R: Rng + ?Sized>(n: usize, rng: &mut R) -> (usize, usize) {
+    let a = rng.random_range(0..n);
+    let mut b = rng.random_range(0..n - 1);
+    if b >= a {
+        b += 1;
+    }
+    (a.min(b), a.max(b))
+}
+
+fn mutate<R: Rng + ?Sized>(g: f64, m: Mutation, rng: &mut R) -> f64 {
+    match m {
+        Mutation::Uniform => rng.random::<f64>(),
+        Mutation::Gaussian(s) => {
+            // Box–Muller from two uniforms (explicit RNG, no extra crate).
+            let u1: f64 = rng.random::<f64>().max(1e-300);
+            let u2: f64 = rng.random();
+            let n = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+            (g + s * n).clamp(0.0, 1.0)
+        }
+    }
+}
+
+/// Applies Table 2's operator `op` (0..5) to `z` in place.
+pub fn apply_operator<R: Rng + ?Sized>(op: usize, z: &mut [f64], m: Mutation, rng: &mut R) {
+    let n = z.len();
+    if n == 0 {
+        return;
+    }
+    match op {
+        0 if n >= 2 => {
+            let (i, j) = two(n, rng);
+            z.swap(i, j); // exchange
+        }
+        1 if n >= 2 => {
+            let (i, j) = two(n, rng);
+            z[i..=j].reverse(); // segment reversion
+        }
+        2 if n >= 2 => {
+            let (i, j) = two(n, rng);
+            z[i..=j].rotate_right(1); // segment shift: z_j moves to i
+        }
+        3 => {
+            let k = rng.random_range(0..n);
+            z[k] = mutate(z[k], m, rng); // point mutation
+        }
+        4 => {
+            if n >= 2 {
+                let (i, j) = two(n, rng);
+                for g in &mut z[i..=j] {
+                    *g = mutate(*g, m, rng); // segment mutation
+                }
+            } else {
+                z[0] = mutate(z[0], m, rng);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// A sub-search: which genes are free, the domain of each free gene inside the unit cube,
+/// the values of the frozen genes, and an archive of the best chromosomes.
+#[derive(Debug, Clone)]
+pub(crate) struct Domain {
+    /// Indices of the free genes.
+    pub free: Vec<usize>,
+    /// Per free gene: (lo, hi) inside [0, 1] (Eq. 6 maps local genes linearly into it).
+    pub bounds: Vec<(f64, f64)>,
+    /// The full gene vector; frozen genes keep their values.
+    pub base: Vec<f64>,
+}
+
+impl Domain {
+    fn map(&self, local: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(&self.base);
+        for ((&k, &(lo, hi)), &z) in self.free.iter().zip(&self.bounds).zip(local) {
+            out[k] = lo + z * (hi - lo);
+        }
+    }
+}
+
+/// Keeps the `cap` best (cost, full genes) seen.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Archive {
+    pub cap: usize,
+    pub items: Vec<(f64, Vec<f64>)>,
+}
+
+impl Archive {
+    fn offer(&mut self, cost: f64, genes: &[f64]) {
+        if self.cap == 0 {
+            return;
+        }
+        if self.items.len() == self.cap && self.items.last().is_some_and(|w| cost >= w.0) {
+            return;
+        }
+        let at = self.items.partition_point(|x| x.0 <= cost);
+        self.items.insert(at, (cost, genes.to_vec()));
+        self.items.truncate(self.cap);
+    }
+}
+
+/// One annealing run (one `s_t` of the pseudocode) over `domain`. Returns false when the
+/// budget ran out.
+pub(crate) fn anneal_run<F: CostFunction, R: Rng + ?Sized>(
+    params: &AgaParams,
+    problem: &mut Problem<F>,
+    domain: &Domain,
+    archive: &mut Archive,
+    rng: &mut R,
+) -> bool {
+    let n = domain.free.len();
+    let mut z: Vec<f64> = (0..n).map(|_| rng.random::<f64>()).collect();
+    let mut full = domain.base.clone();
+    domain.map(&z, &mut full);
+    let Some(mut cost) = problem.cost(&full) else {
+        return false;
+    };
+    archive.offer(cost, &full);
+    let mut best = cost;
+    let mut non_improving = 0;
+    let mut child = z.clone();
+    let mut step = 0usize;
+    while non_improving < params.termination {
+        let before = best;
+        for _ in 0..params.equilibrium {
+            child.copy_from_slice(&z);
+            if params.all_operators_per_step {
+                for op in 0..5 {
+                    apply_operator(op, &mut child, params.mutation, rng);
+                }
+            } else {
+                apply_operator(step % 5, &mut child, params.mutation, rng);
+            }
+            step += 1;
+            domain.map(&child, &mut full);
+            let Some(c) = problem.cost(&full) else {
+                return false;
+            };
+            archive.offer(c, &full);
+            let accept = c <= cost
+                || match params.acceptance {
+                    Acceptance::Elitist => false,
+                    Acceptance::Annealed { p_worse } => rng.random::<f64>() < p_worse,
+                };
+            if accept {
+                z.copy_from_slice(&child);
+                cost = c;
+            }
+            best = best.min(c);
+        }
+        if best < before {
+            non_improving = 0;
+        } else {
+            non_improving += 1;
+        }
+    }
+    true
+}
+
+/// The annealed genetic algorithm over the whole unit cube.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Aga {
+    /// Parameters.
+    pub params: AgaParams,
+}
+
+impl Optimizer for Aga {
+    fn name(&self) -> &'static str {
+        "aga"
+    }
+
+    fn minimize<F: CostFunction, R: Rng + ?Sized>(
+        &mut self,
+        problem: &mut Problem<F>,
+        rng: &mut R,
+        observer: &mut dyn Observer,
+    ) -> Result<OptimResult, OptimError> {
+        self.params.check()?;
+        let n = problem.dim();
+        if n == 0 {
+            return Err(OptimError::Empty);
+        }
+        let domain = Domain {
+            free: (0..n).collect(),
+            bounds: vec![(0.0, 1.0); n],
+            base: vec![0.5; n],
+        };
+        let mut archive = Archive::default();
+        // Restart until the budget is spent: S_t runs, then S_t more, … (the budget, not
+        // S_t, decides when to stop so that optimizers compare at equal cost).
+        let mut round = 0;
+        while !problem.exhausted() {
+            for _ in 0..self.params.stop {
+                if !anneal_run(&self.params, problem, &domain, &mut archive, rng) {
+                    break;
+                }
+                round += 1;
+                let best = problem.best().map_or(f64::INFINITY, |b| b.0);
+                observer.round(round, problem.evaluations(), best, &[]);
+            }
+        }
+        Ok(result_of(problem))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::sphere;
+    use super::super::{NoObserver, Problem};
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn operators_do_what_table_2_says() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let z: Vec<f64> = (1..=6).map(f64::from).collect();
+        for op in 0..3 {
+            let mut y = z.clone();
+            apply_operator(op, &mut y, Mutation::Uniform, &mut rng);
+            let mut s = y.clone();
+            s.sort_by(f64::total_cmp);
+            assert_eq!(s, z, "operator {op} must permute");
+            assert_ne!(y, z, "operator {op} must change the order");
+        }
+        let mut y = z.clone();
+        apply_operator(3, &mut y, Mutation::Uniform, &mut rng);
+        assert_eq!(y.iter().zip(&z).filter(|(a, b)| a != b).count(), 1);
+        let mut y = z.clone();
+        apply_operator(4, &mut y, Mutation::Uniform, &mut rng);
+        assert!(y.iter().zip(&z).filter(|(a, b)| a != b).count() >= 2);
+        assert!(y.iter().all(|g| (0.0..=1.0).contains(g) || z.contains(g)));
+    }
+
+    #[test]
+    fn aga_minimises_a_sphere_deterministically() {
+        let run = |seed| {
+            let mut p = Problem::new(sphere(5), 3000);
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+            Aga::default()
+                .minimize(&mut p, &mut rng, &mut NoObserver)
+                .unwrap()
+        };
+        let a = run(7);
+        assert_eq!(a, run(7));
+        assert_eq!(a.evaluations, 3000);
+        assert!(a.cost < 0.02, "cost {}", a.cost);
+    }
+
+    #[test]
+    fn bad_parameters_are_errors() {
+        let mut p = Problem::new(sphere(2), 10);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(0);
+        let mut a = Aga {
+            params: AgaParams {
+                termination: 0,
+                ..Default::default()
+            },
+        };
+        assert!(a.minimize(&mut p, &mut rng, &mut NoObserver).is_err());
+    }
+}

@@ -1,0 +1,308 @@
+//! The hierarchical annealed genetic algorithm (paper §4.2 and §4.3.1): AGA annealing runs
+//! whose search domain shrinks round by round around the best chromosomes (soft partition).
+//!
+//! Round `t` is one AGA annealing run (the `s_t → s_{t+1}` step of the paper) in the current
+//! "variance domain" (Eq. 6: local genes in (0, 1) map linearly into it). Afterwards the `N`
+//! best chromosomes seen so far give a per-gene mean and spread (Eq. 7, diagonal), and each
+//! free gene's domain becomes `mean ± c·spread` (Eq. 8), clamped to the unit cube.
+//!
+//! Choices (parameters):
+//! * **Spread**: the standard deviation by default; Eq. (8) literally multiplies the
+//!   variance (`use_variance`), which shrinks far faster for genes in (0, 1).
+//! * **First round** (§4.3.1): only the genes in `first_round_free` (the global rotation)
+//!   are searched; the others are fixed to one of `first_round_bases` chosen at random
+//!   (the k-means centres of the subspace), and only the searched genes' domains shrink.
+//! * **Circular genes** (yaw): their mean is the circular mean, their domain may wrap past
+//!   0/1 and genes are wrapped back before evaluation.
+//! * **Budget**: after `S_t` rounds, rounds continue in the last domain until the budget is
+//!   spent; a domain never gets narrower than `min_width`.
+
+use super::aga::{AgaParams, Archive, Domain, anneal_run};
+use super::{CostFunction, Observer, OptimError, OptimResult, Optimizer, Problem, result_of};
+use rand::{Rng, RngExt};
+
+/// Parameters of [`Haga`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct HagaParams {
+    /// The AGA parameters; `aga.stop` (S_t) is the number of HAGA rounds.
+    pub aga: AgaParams,
+    /// `N`: how many best chromosomes define the next domain.
+    pub archive: usize,
+    /// `c` of Eq. (8).
+    pub c: f64,
+    /// Use the variance (Eq. 8 literally) instead of the standard deviation.
+    pub use_variance: bool,
+    /// Genes searched in the first round (empty: all genes from the start).
+    pub first_round_free: Vec<usize>,
+    /// Gene vectors for the frozen genes of the first round; one is chosen at random.
+    pub first_round_bases: Vec<Vec<f64>>,
+    /// Genes that wrap around (yaw).
+    pub circular: Vec<usize>,
+    /// Smallest domain width per gene.
+    pub min_width: f64,
+}
+
+impl Default for HagaParams {
+    fn default() -> Self {
+        Self {
+            aga: AgaParams::default(),
+            archive: 10,
+            c: 3.0,
+            use_variance: false,
+            first_round_free: Vec::new(),
+            first_round_bases: Vec::new(),
+            circular: Vec::new(),
+            min_width: 1e-3,
+        }
+    }
+}
+
+/// HAGA (see the module documentation).
+#[derive(Debug, Clone, Default)]
+pub struct Haga {
+    /// Parameters.
+    pub params: HagaParams,
+}
+
+/// Circular mean and spread (in gene units) of values on the unit circle [0, 1).
+fn circular_stats(v: &[f64]) -> (f64, f64) {
+    let (mut s, mut c) = (0.0, 0.0);
+    for x in v {
+        let a = x * std::f64::consts::TAU;
+        s += a.sin();
+        c += a.cos();
+    }
+    let mean = (s.atan2(c) / std::f64::consts::TAU).rem_euclid(1.0);
+    let var = v
+        .iter()
+        .map(|x| {
+            let d = (x - mean + 0.5).rem_euclid(1.0) - 0.5;
+            d * d
+        })
+        .sum::<f64>()
+        / v.len().max(1) as f64;
+    (mean, var)
+}
+
+/// Wraps circular genes into [0, 1) and clamps the others.
+struct Wrapped<'a, F> {
+    inner: &'a mut F,
+    circular: &'a [usize],
+    buf: Vec<f64>,
+}
+
+impl<F: CostFunction> CostFunction for Wrapped<'_, F> {
+    fn dim(&self) -> usize {
+        self.inner.dim()
+    }
+    fn cost(&mut self, genes: &[f64]) -> f64 {
+        self.buf.clear();
+        self.buf.extend(genes.iter().map(|g| g.clamp(0.0, 1.0)));
+        for &k in self.circular {
+            self.buf[k] = genes[k].rem_euclid(1.0);
+        }
+        self.inner.cost(&self.buf)
+    }
+}
+
+impl Optimizer for Haga {
+    fn name(&self) -> &'static str {
+        "haga"
+    }
+
+    fn minimize<F: CostFunction, R: Rng + ?Sized>(
+        &mut self,
+        problem: &mut Problem<F>,
+        rng: &mut R,
+        observer: &mut dyn Observer,
+    ) -> Result<OptimResult, OptimError> {
+        let p = &self.params;
+        p.aga.check()?;
+        let n = problem.dim();
+        if n == 0 {
+            return Err(OptimError::Empty);
+        }
+        if p.archive == 0 || !(p.c > 0.0 && p.c.is_finite()) {
+            return Err(OptimError::InvalidParameter(
+                "HAGA needs N ≥ 1 and c > 0".into(),
+            ));
+        }
+        if p.first_round_free
+            .iter()
+            .chain(&p.circular)
+            .any(|&k| k >= n)
+            || p.first_round_bases.iter().any(|b| b.len() != n)
+        {
+            return Err(OptimError::InvalidParameter(format!(
+                "gene indices and bases must fit {n} genes"
+            )));
+        }
+        let is_circ = |k: usize| p.circular.contains(&k);
+        // Wrap the problem so circular domains may run past 0/1.
+        let mut inner = Problem {
+            f: Wrapped {
+                inner: &mut problem.f,
+                circular: &p.circular,
+                buf: Vec::with_capacity(n),
+            },
+            budget: problem.budget,
+            evaluations: problem.evaluations,
+            best: None,
+        };
+        let mut bounds = vec![(0.0, 1.0); n];
+        let mut archive = Archive {
+            cap: p.archive,
+            items: Vec::new(),
+        };
+        let mut round = 0;
+        while !inner.exhausted() {
+            round += 1;
+            let first = round == 1 && !p.first_round_free.is_empty();
+            let (free, base): (Vec<usize>, Vec<f64>) = if first {
+                let base = if p.first_round_bases.is_empty() {
+                    vec![0.5; n]
+                } else {
+                    p.first_round_bases[rng.random_range(0..p.first_round_bases.len())].clone()
+                };
+                (p.first_round_free.clone(), base)
+            } else {
+                let base = archive.items.first().map_or(vec![0.5; n], |b| b.1.clone());
+                ((0..n).collect(), base)
+            };
+            let domain = Domain {
+                bounds: free.iter().map(|&k| bounds[k]).collect(),
+                free: free.clone(),
+                base,
+            };
+            if first {
+                // The first round's archive must only hold its own chromosomes.
+                archive.items.clear();
+            }
+            let finished = anneal_run(&p.aga, &mut inner, &domain, &mut archive, rng);
+            // Eqs. (7)–(8): the next domain from the N best chromosomes.
+            let mut spread = vec![0.0; n];
+            if !archive.items.is_empty() && round < p.aga.stop.max(1) + 1 {
+                for &k in &free {
+                    let vals: Vec<f64> = archive.items.iter().map(|(_, g)| g[k]).collect();
+                    let (mean, var) = if is_circ(k) {
+                        circular_stats(&vals)
+                    } else {
+                        let m = vals.iter().sum::<f64>() / vals.len() as f64;
+                        let v =
+                            vals.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / vals.len() as f64;
+                        (m, v)
+                    };
+                    let s = if p.use_variance { var } else { var.sqrt() };
+                    spread[k] = s;
+                    let half = (p.c * s).max(0.5 * p.min_width);
+                    bounds[k] = if is_circ(k) {
+                        if half >= 0.5 {
+                            (0.0, 1.0)
+                        } else {
+                            (mean - half, mean + half)
+                        }
+                    } else {
+                        let (lo, hi) = ((mean - half).max(0.0), (mean + half).min(1.0));
+                        (lo, hi.max(lo + p.min_width.min(1.0 - lo)))
+                    };
+                }
+            }
+            let best = inner.best().map_or(f64::INFINITY, |b| b.0);
+            observer.round(round, inner.evaluations(), best, &spread);
+            if !finished {
+                break;
+            }
+        }
+        let evaluations = inner.evaluations;
+        let best = inner.best.clone();
+        drop(inner);
+        problem.evaluations = evaluations;
+        if let Some((c, mut g)) = best {
+            for &k in &p.circular {
+                g[k] = g[k].rem_euclid(1.0);
+            }
+            g.iter_mut().for_each(|x| *x = x.clamp(0.0, 1.0));
+            if problem.best.as_ref().is_none_or(|(b, _)| c < *b) {
+                problem.best = Some((c, g));
+            }
+        }
+        Ok(result_of(problem))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::sphere;
+    use super::super::{CostFunction, Problem, RandomSearch, Trace};
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn haga_beats_random_search_on_a_sphere_and_shrinks_its_domain() {
+        let mut haga_total = 0.0;
+        let mut random_total = 0.0;
+        for seed in 0..5 {
+            let mut p = Problem::new(sphere(8), 2000);
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+            let mut trace = Trace::default();
+            let r = Haga::default()
+                .minimize(&mut p, &mut rng, &mut trace)
+                .unwrap();
+            assert_eq!(r.evaluations, 2000);
+            haga_total += r.cost;
+            // Spreads fall from round 1 to round 3 (Fig. 8).
+            let s1: f64 = trace.rounds[0].3.iter().sum();
+            let s3: f64 = trace.rounds[2].3.iter().sum();
+            assert!(s3 < s1, "spread {s1} → {s3}");
+            let mut p = Problem::new(sphere(8), 2000);
+            random_total += RandomSearch
+                .minimize(&mut p, &mut rng, &mut super::super::NoObserver)
+                .unwrap()
+                .cost;
+        }
+        // Measured: 0.21 against 0.47 (2.2× lower) with the paper's settings.
+        assert!(
+            haga_total < 0.5 * random_total,
+            "{haga_total} vs {random_total}"
+        );
+    }
+
+    /// A cost with a circular first gene: minimum at gene 0 = 0.98 (near the wrap).
+    struct Ring;
+    impl CostFunction for Ring {
+        fn dim(&self) -> usize {
+            3
+        }
+        fn cost(&mut self, g: &[f64]) -> f64 {
+            let d = (g[0] - 0.98 + 0.5).rem_euclid(1.0) - 0.5;
+            d * d + (g[1] - 0.3).powi(2) + (g[2] - 0.6).powi(2)
+        }
+    }
+
+    #[test]
+    fn first_round_and_circular_genes() {
+        let params = HagaParams {
+            first_round_free: vec![0],
+            first_round_bases: vec![vec![0.0, 0.3, 0.6], vec![0.0, 0.9, 0.1]],
+            circular: vec![0],
+            ..Default::default()
+        };
+        let mut p = Problem::new(Ring, 1500);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(4);
+        let mut h = Haga { params };
+        let r = h
+            .minimize(&mut p, &mut rng, &mut super::super::NoObserver)
+            .unwrap();
+        assert!(r.cost < 1e-3, "cost {}", r.cost);
+        assert!(r.genes.iter().all(|g| (0.0..=1.0).contains(g)));
+        assert!((r.genes[0] - 0.98).abs() < 0.03);
+        // Same seed, same result.
+        let mut p2 = Problem::new(Ring, 1500);
+        let mut rng2 = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(4);
+        assert_eq!(
+            h.minimize(&mut p2, &mut rng2, &mut super::super::NoObserver)
+                .unwrap(),
+            r
+        );
+    }
+}

@@ -1,0 +1,257 @@
+//! Optimizers behind one trait (paper §4.1–4.2), in the style of argmin: a [`CostFunction`]
+//! is wrapped in a [`Problem`] that counts evaluations and enforces a budget, and every
+//! [`Optimizer`] minimises through it with an explicit RNG and an [`Observer`].
+//!
+//! Search space convention (Eq. 6): every optimizer works on genes in the unit cube
+//! `(0, 1)^n`; the cost function maps genes linearly into its own domain. HAGA shrinks the
+//! per-gene domain round by round (Eqs. 7–8) inside the unit cube.
+//!
+//! Hand-written: the AGA/HAGA operators and schedules are the paper's own; random search is a
+//! few lines. (CMA-ES and the annealed particle filter are to come as baselines.)
+
+mod aga;
+mod haga;
+
+pub use aga::{Acceptance, Aga, AgaParams};
+pub use haga::{Haga, HagaParams};
+
+use rand::{Rng, RngExt};
+
+/// A cost to minimise over genes in the unit cube.
+pub trait CostFunction {
+    /// Number of genes.
+    fn dim(&self) -> usize;
+    /// The cost of `genes` (each in [0, 1]); lower is better. Non-finite costs count as +∞.
+    fn cost(&mut self, genes: &[f64]) -> f64;
+}
+
+/// Errors of the optimizers.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[non_exhaustive]
+pub enum OptimError {
+    /// A parameter is out of range.
+    #[error("invalid optimizer parameter: {0}")]
+    InvalidParameter(String),
+    /// The problem has no dimensions.
+    #[error("the problem has no genes")]
+    Empty,
+}
+
+/// A cost function with evaluation counting, a budget and the best point seen.
+#[derive(Debug)]
+pub struct Problem<F> {
+    f: F,
+    budget: usize,
+    evaluations: usize,
+    best: Option<(f64, Vec<f64>)>,
+}
+
+impl<F: CostFunction> Problem<F> {
+    /// Wraps `f` with at most `budget` evaluations.
+    pub fn new(f: F, budget: usize) -> Self {
+        Self {
+            f,
+            budget,
+            evaluations: 0,
+            best: None,
+        }
+    }
+
+    /// Number of genes.
+    pub fn dim(&self) -> usize {
+        self.f.dim()
+    }
+
+    /// Evaluations so far.
+    pub fn evaluations(&self) -> usize {
+        self.evaluations
+    }
+
+    /// Evaluations left.
+    pub fn remaining(&self) -> usize {
+        self.budget.saturating_sub(self.evaluations)
+    }
+
+    /// Whether the budget is used up.
+    pub fn exhausted(&self) -> bool {
+        self.evaluations >= self.budget
+    }
+
+    /// Evaluates `genes` (clamped into [0, 1]); `None` once the budget is used up.
+    pub fn cost(&mut self, genes: &[f64]) -> Option<f64> {
+        if self.exhausted() {
+            return None;
+        }
+        self.evaluations += 1;
+        let c = self.f.cost(genes);
+        let c = if c.is_finite() { c } else { f64::INFINITY };
+        if self.best.as_ref().is_none_or(|(b, _)| c < *b) {
+            self.best = Some((c, genes.to_vec()));
+        }
+        Some(c)
+    }
+
+    /// The best (cost, genes) seen.
+    pub fn best(&self) -> Option<&(f64, Vec<f64>)> {
+        self.best.as_ref()
+    }
+
+    /// The wrapped function.
+    pub fn function(&self) -> &F {
+        &self.f
+    }
+
+    /// The wrapped function, mutably.
+    pub fn function_mut(&mut self) -> &mut F {
+        &mut self.f
+    }
+}
+
+/// What an optimizer reports while it runs.
+pub trait Observer {
+    /// After each round (an AGA annealing run, a HAGA round, a batch of random samples):
+    /// the round number, evaluations so far, the best cost so far and, for HAGA, the
+    /// per-gene spread of the stored best chromosomes (Fig. 8).
+    fn round(&mut self, _round: usize, _evaluations: usize, _best: f64, _spread: &[f64]) {}
+}
+
+/// An observer that ignores everything.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct NoObserver;
+
+impl Observer for NoObserver {}
+
+/// An observer that records every round (for traces and Fig. 8-style plots).
+#[derive(Debug, Default, Clone, PartialEq)]
+pub struct Trace {
+    /// (round, evaluations, best cost, spread) per round.
+    pub rounds: Vec<(usize, usize, f64, Vec<f64>)>,
+}
+
+impl Observer for Trace {
+    fn round(&mut self, round: usize, evaluations: usize, best: f64, spread: &[f64]) {
+        self.rounds
+            .push((round, evaluations, best, spread.to_vec()));
+    }
+}
+
+/// The outcome of a minimisation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimResult {
+    /// The best genes found.
+    pub genes: Vec<f64>,
+    /// Their cost.
+    pub cost: f64,
+    /// Evaluations used.
+    pub evaluations: usize,
+}
+
+/// One interface for every optimizer.
+pub trait Optimizer {
+    /// A short name (`haga`, `aga`, `random`, …).
+    fn name(&self) -> &'static str;
+
+    /// Minimises `problem` within its budget.
+    fn minimize<F: CostFunction, R: Rng + ?Sized>(
+        &mut self,
+        problem: &mut Problem<F>,
+        rng: &mut R,
+        observer: &mut dyn Observer,
+    ) -> Result<OptimResult, OptimError>;
+}
+
+/// The result from a problem's best point.
+fn result_of<F: CostFunction>(problem: &Problem<F>) -> OptimResult {
+    match problem.best() {
+        Some((c, g)) => OptimResult {
+            genes: g.clone(),
+            cost: *c,
+            evaluations: problem.evaluations(),
+        },
+        None => OptimResult {
+            genes: vec![0.5; problem.dim()],
+            cost: f64::INFINITY,
+            evaluations: problem.evaluations(),
+        },
+    }
+}
+
+/// Uniform random search: the baseline every optimizer must beat.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RandomSearch;
+
+impl Optimizer for RandomSearch {
+    fn name(&self) -> &'static str {
+        "random"
+    }
+
+    fn minimize<F: CostFunction, R: Rng + ?Sized>(
+        &mut self,
+        problem: &mut Problem<F>,
+        rng: &mut R,
+        observer: &mut dyn Observer,
+    ) -> Result<OptimResult, OptimError> {
+        let n = problem.dim();
+        if n == 0 {
+            return Err(OptimError::Empty);
+        }
+        let mut z = vec![0.0; n];
+        let mut round = 0;
+        while !problem.exhausted() {
+            for _ in 0..100 {
+                z.iter_mut().for_each(|g| *g = rng.random::<f64>());
+                if problem.cost(&z).is_none() {
+                    break;
+                }
+            }
+            round += 1;
+            let best = problem.best().map_or(f64::INFINITY, |b| b.0);
+            observer.round(round, problem.evaluations(), best, &[]);
+        }
+        Ok(result_of(problem))
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A shifted sphere in the unit cube with its minimum 0 at `centre`.
+    pub struct Sphere {
+        pub centre: Vec<f64>,
+    }
+
+    impl CostFunction for Sphere {
+        fn dim(&self) -> usize {
+            self.centre.len()
+        }
+        fn cost(&mut self, g: &[f64]) -> f64 {
+            g.iter()
+                .zip(&self.centre)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum()
+        }
+    }
+
+    pub fn sphere(n: usize) -> Sphere {
+        Sphere {
+            centre: (0..n)
+                .map(|i| 0.2 + 0.6 * ((i * 7 % 10) as f64 / 10.0))
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn budget_is_enforced_and_counted() {
+        let mut p = Problem::new(sphere(4), 250);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+        let r = RandomSearch
+            .minimize(&mut p, &mut rng, &mut NoObserver)
+            .unwrap();
+        assert_eq!(r.evaluations, 250);
+        assert!(p.cost(&[0.5; 4]).is_none());
+        assert!(r.cost < 0.2);
+    }
+
+    use rand::SeedableRng;
+}
