@@ -11,6 +11,7 @@
 
 mod aga;
 mod haga;
+pub mod pose;
 
 pub use aga::{Acceptance, Aga, AgaParams};
 pub use haga::{Haga, HagaParams};
