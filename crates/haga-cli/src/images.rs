@@ -1,21 +1,14 @@
 //! PNG encoding for outputs.
 
 use anyhow::{Context as _, Result};
-use image::{GrayImage, RgbImage};
+use image::{EncodableLayout, ImageBuffer, PixelWithColorType};
 
-/// A grey image as PNG bytes.
-pub fn png_bytes_gray(img: &GrayImage) -> Result<Vec<u8>> {
-    let mut bytes = Vec::new();
-    img.write_to(
-        &mut std::io::Cursor::new(&mut bytes),
-        image::ImageFormat::Png,
-    )
-    .context("encoding PNG")?;
-    Ok(bytes)
-}
-
-/// An RGB image as PNG bytes.
-pub fn png_bytes_rgb(img: &RgbImage) -> Result<Vec<u8>> {
+/// An image (grey or RGB) as PNG bytes.
+pub fn png_bytes<P>(img: &ImageBuffer<P, Vec<P::Subpixel>>) -> Result<Vec<u8>>
+where
+    P: PixelWithColorType,
+    [P::Subpixel]: EncodableLayout,
+{
     let mut bytes = Vec::new();
     img.write_to(
         &mut std::io::Cursor::new(&mut bytes),

@@ -85,7 +85,7 @@ pub fn png_and_svg(stem: &Path, size: (u32, u32), fig: &impl Figure) -> Result<V
     }
     let img = image::RgbImage::from_raw(size.0, size.1, buf)
         .ok_or_else(|| anyhow!("internal: plot buffer has the wrong size"))?;
-    crate::cmd::write_output(&png, &crate::images::png_bytes_rgb(&img)?)?;
+    crate::cmd::write_output(&png, &crate::images::png_bytes(&img)?)?;
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, size).into_drawing_area();

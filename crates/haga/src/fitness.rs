@@ -103,17 +103,10 @@ impl<'a> Fitness<'a> {
         xs: &[f64],
         buf: &mut FitnessBuffers,
     ) -> Result<f64, RenderError> {
-        let mut pose = buf
-            .pose
-            .take()
-            .unwrap_or_else(|| Pose::zero(&self.subspace.skeleton));
-        pose.joints.resize(self.subspace.dofs(), 0.0);
-        self.subspace.reconstruct_into(xs, &mut pose.joints);
-        pose.root_rotation = global;
-        pose.root_translation = [0.0; 3];
-        let r = self.cost_pose(&pose, buf);
-        buf.pose = Some(pose);
-        r
+        self.cost_with(global, buf, |joints| {
+            joints.resize(self.subspace.dofs(), 0.0);
+            self.subspace.reconstruct_into(xs, joints);
+        })
     }
 
     /// Eq. (3) cost of global rotation `global` and a full joint-DOF vector.
@@ -123,12 +116,24 @@ impl<'a> Fitness<'a> {
         joints: &[f64],
         buf: &mut FitnessBuffers,
     ) -> Result<f64, RenderError> {
+        self.cost_with(global, buf, |j| {
+            j.clear();
+            j.extend_from_slice(joints);
+        })
+    }
+
+    /// Fills the buffered pose's joints with `fill`, sets the global rotation, scores it.
+    fn cost_with(
+        &self,
+        global: [f64; 3],
+        buf: &mut FitnessBuffers,
+        fill: impl FnOnce(&mut Vec<f64>),
+    ) -> Result<f64, RenderError> {
         let mut pose = buf
             .pose
             .take()
             .unwrap_or_else(|| Pose::zero(&self.subspace.skeleton));
-        pose.joints.clear();
-        pose.joints.extend_from_slice(joints);
+        fill(&mut pose.joints);
         pose.root_rotation = global;
         pose.root_translation = [0.0; 3];
         let r = self.cost_pose(&pose, buf);

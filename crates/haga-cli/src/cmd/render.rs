@@ -121,7 +121,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(frame_seed(args.seed, k));
         let mask = add_noise(&mask, args.noise, &mut rng);
         let path = args.out.join(format!("frame_{:05}.png", k + 1));
-        write_output(&path, &crate::images::png_bytes_gray(&mask)?)?;
+        write_output(&path, &crate::images::png_bytes(&mask)?)?;
         bar.inc(1);
     }
     bar.finish_and_clear();
