@@ -38,7 +38,7 @@ fn best_training_pose_is_the_true_frame_or_its_twin() {
         r.worst_pick_deg
     );
     assert_eq!(r.frames, 40);
-    // Measured: index 50 %, cycle-aware 82.5 % — the 90 % is NOT met. The misses
+    // Measured: index 55 %, cycle-aware 85 % — the 90 % is NOT met. The misses
     // pick the same gait phase one cycle away (the walk repeats every ~130 frames), whose
     // pose differs from the truth by no more than the cycles differ from each other. These
     // assertions guard the measured level, not the target.

@@ -325,13 +325,15 @@ impl OutlineModel {
         let amp =
             self.weight[b] * self.length3[b] * sigma * (std::f32::consts::PI / 2.0).sqrt() / len;
         let x_org = origin[0] - ax;
+        let (inv_ux, inv_uy, inv_h) = (1.0 / ux, 1.0 / uy, 1.0 / h);
         // The erf pair E(s) = erf((ℓ − s)/σ√2) + erf(s/σ√2) depends on the position s along
         // the bone only: tabulate it once per bone at step ≤ σ/2 and interpolate per node.
         // The lattice s_k = −reach + k·step spans [−reach, ℓ + reach] in exactly `m` steps, so
         // ℓ − s_k = s_{m−k}: one erf per entry, E_k = g_k + g_{m−k}.
         let s_min = -reach;
         let span = len + 2.0 * reach;
-        let m = ((span / (0.5 * h).min(0.5 * sigma)).ceil() as usize).clamp(2, 4000);
+        // Step σ/2: linear interpolation of E is then within 1 % of its range.
+        let m = ((span / (0.5 * sigma)).ceil() as usize).clamp(2, 4000);
         let step = span / m as f32;
         let inv_step = 1.0 / step;
         // The largest fixed-point coordinate whose cell k, k + 1 is inside the table.
@@ -352,19 +354,19 @@ impl OutlineModel {
             let (mut lo, mut hi) = (i0 as f32, i1 as f32);
             if uy.abs() > 1e-6 {
                 // h = qx·uy − qy·ux ∈ (−reach, reach)
-                let a1 = (qy * ux - reach) / uy;
-                let a2 = (qy * ux + reach) / uy;
-                lo = lo.max((a1.min(a2) - x_org) / h);
-                hi = hi.min((a1.max(a2) - x_org) / h);
+                let a1 = (qy * ux - reach) * inv_uy;
+                let a2 = (qy * ux + reach) * inv_uy;
+                lo = lo.max((a1.min(a2) - x_org) * inv_h);
+                hi = hi.min((a1.max(a2) - x_org) * inv_h);
             } else if (qy * ux).abs() >= reach {
                 continue;
             }
             if ux.abs() > 1e-6 {
                 // s = qx·ux + qy·uy ∈ (−reach, len + reach)
-                let b1 = (-reach - qy * uy) / ux;
-                let b2 = (len + reach - qy * uy) / ux;
-                lo = lo.max((b1.min(b2) - x_org) / h);
-                hi = hi.min((b1.max(b2) - x_org) / h);
+                let b1 = (-reach - qy * uy) * inv_ux;
+                let b2 = (len + reach - qy * uy) * inv_ux;
+                lo = lo.max((b1.min(b2) - x_org) * inv_h);
+                hi = hi.min((b1.max(b2) - x_org) * inv_h);
             } else if qy * uy < -reach || qy * uy > len + reach {
                 continue;
             }
