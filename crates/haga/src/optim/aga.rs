@@ -278,10 +278,7 @@ impl Optimizer for Aga {
         observer: &mut dyn Observer,
     ) -> Result<OptimResult, OptimError> {
         self.params.check()?;
-        let n = problem.dim();
-        if n == 0 {
-            return Err(OptimError::Empty);
-        }
+        let n = problem.require_genes()?;
         let domain = Domain {
             free: (0..n).collect(),
             bounds: vec![(0.0, 1.0); n],
@@ -297,8 +294,7 @@ impl Optimizer for Aga {
                     break;
                 }
                 round += 1;
-                let best = problem.best().map_or(f64::INFINITY, |b| b.0);
-                observer.round(round, problem.evaluations(), best, &[]);
+                observer.round(round, problem.evaluations(), problem.best_cost(), &[]);
             }
         }
         Ok(result_of(problem))

@@ -118,10 +118,7 @@ impl Optimizer for Haga {
     ) -> Result<OptimResult, OptimError> {
         let p = &self.params;
         p.aga.check()?;
-        let n = problem.dim();
-        if n == 0 {
-            return Err(OptimError::Empty);
-        }
+        let n = problem.require_genes()?;
         if p.archive == 0 || !(p.c > 0.0 && p.c.is_finite()) {
             return Err(OptimError::InvalidParameter(
                 "HAGA needs N ≥ 1 and c > 0".into(),
@@ -207,8 +204,7 @@ impl Optimizer for Haga {
                     };
                 }
             }
-            let best = inner.best().map_or(f64::INFINITY, |b| b.0);
-            observer.round(round, inner.evaluations(), best, &spread);
+            observer.round(round, inner.evaluations(), inner.best_cost(), &spread);
             if !finished {
                 break;
             }

@@ -92,6 +92,19 @@ impl<F: CostFunction> Problem<F> {
         Some(c)
     }
 
+    /// The best cost seen (+∞ before the first evaluation).
+    pub fn best_cost(&self) -> f64 {
+        self.best.as_ref().map_or(f64::INFINITY, |b| b.0)
+    }
+
+    /// The number of genes, or [`OptimError::Empty`] when there are none.
+    pub fn require_genes(&self) -> Result<usize, OptimError> {
+        match self.dim() {
+            0 => Err(OptimError::Empty),
+            n => Ok(n),
+        }
+    }
+
     /// The best (cost, genes) seen.
     pub fn best(&self) -> Option<&(f64, Vec<f64>)> {
         self.best.as_ref()
@@ -192,10 +205,7 @@ impl Optimizer for RandomSearch {
         rng: &mut R,
         observer: &mut dyn Observer,
     ) -> Result<OptimResult, OptimError> {
-        let n = problem.dim();
-        if n == 0 {
-            return Err(OptimError::Empty);
-        }
+        let n = problem.require_genes()?;
         let mut z = vec![0.0; n];
         let mut round = 0;
         while !problem.exhausted() {
@@ -206,8 +216,7 @@ impl Optimizer for RandomSearch {
                 }
             }
             round += 1;
-            let best = problem.best().map_or(f64::INFINITY, |b| b.0);
-            observer.round(round, problem.evaluations(), best, &[]);
+            observer.round(round, problem.evaluations(), problem.best_cost(), &[]);
         }
         Ok(result_of(problem))
     }

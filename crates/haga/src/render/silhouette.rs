@@ -241,44 +241,24 @@ impl SilhouetteRenderer {
                 });
             }
         };
+        // Limb bones as tapered chains: (bone, radius at its start, radius at its end).
+        let limbs = [
+            ("femur", v.thigh),
+            ("tibia", v.shank),
+            ("humerus", v.upper_arm),
+            ("radius", v.forearm),
+            ("clavicle", (v.upper_arm.0, v.upper_arm.0)),
+            ("wrist", (v.hand, v.hand)),
+            ("hand", (v.hand, v.hand)),
+        ];
         for side in ["l", "r"] {
             let s = |n: &str| bone(&format!("{side}{n}"));
-            if let Some(b) = s("femur") {
-                chain(j.bone_start[b], j.bone_end[b], v.thigh.0 * h, v.thigh.1 * h);
-            }
-            if let Some(b) = s("tibia") {
-                chain(j.bone_start[b], j.bone_end[b], v.shank.0 * h, v.shank.1 * h);
-            }
             if let (Some(f), Some(t)) = (s("foot"), s("toes")) {
                 chain(j.bone_start[f], j.bone_end[t], v.foot.0 * h, v.foot.1 * h);
             }
-            if let Some(b) = s("humerus") {
-                chain(
-                    j.bone_start[b],
-                    j.bone_end[b],
-                    v.upper_arm.0 * h,
-                    v.upper_arm.1 * h,
-                );
-            }
-            if let Some(b) = s("radius") {
-                chain(
-                    j.bone_start[b],
-                    j.bone_end[b],
-                    v.forearm.0 * h,
-                    v.forearm.1 * h,
-                );
-            }
-            if let Some(b) = s("clavicle") {
-                chain(
-                    j.bone_start[b],
-                    j.bone_end[b],
-                    v.upper_arm.0 * h,
-                    v.upper_arm.0 * h,
-                );
-            }
-            for n in ["wrist", "hand"] {
-                if let Some(b) = s(n) {
-                    chain(j.bone_start[b], j.bone_end[b], v.hand * h, v.hand * h);
+            for (name, (r0, r1)) in limbs {
+                if let Some(b) = s(name) {
+                    chain(j.bone_start[b], j.bone_end[b], r0 * h, r1 * h);
                 }
             }
         }
