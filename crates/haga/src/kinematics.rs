@@ -48,6 +48,29 @@ pub fn zyx_angles(r: &Matrix3<f64>) -> [f64; 3] {
     [yaw.to_degrees(), pitch.to_degrees(), roll.to_degrees()]
 }
 
+/// The global rotation from a heading: `R_y(yaw)·R_x(pitch)·R_z(roll)` (degrees), i.e. the
+/// body rolled about its forward axis, pitched about its left–right axis, then turned about
+/// the vertical. Unlike the ASF root's `R_z·R_y·R_x`, whose gimbal lock sits at a yaw of ±90°
+/// (exactly the side view), this is singular only for a body pitched by ±90°.
+pub fn heading_rotation(heading: [f64; 3]) -> Matrix3<f64> {
+    axis_rotation(1, heading[0]) * axis_rotation(0, heading[1]) * axis_rotation(2, heading[2])
+}
+
+/// The inverse of [`heading_rotation`]: `[yaw, pitch, roll]` in degrees.
+pub fn heading_angles(r: &Matrix3<f64>) -> [f64; 3] {
+    let pitch = (-r[(1, 2)]).clamp(-1.0, 1.0).asin();
+    let roll = r[(1, 0)].atan2(r[(1, 1)]);
+    let yaw = r[(0, 2)].atan2(r[(2, 2)]);
+    [yaw.to_degrees(), pitch.to_degrees(), roll.to_degrees()]
+}
+
+/// The root rotation angles `[rx, ry, rz]` of a CMU root (order XYZ, axis 0 0 0, i.e.
+/// `R_z·R_y·R_x`) for a rotation matrix.
+pub fn root_angles(r: &Matrix3<f64>) -> [f64; 3] {
+    let [z, y, x] = zyx_angles(r);
+    [x, y, z]
+}
+
 #[derive(Debug, Clone)]
 struct BoneFk {
     parent: Option<usize>,
@@ -211,6 +234,25 @@ impl Kinematics {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn heading_round_trips_and_matches_root_angles() {
+        for h in [
+            [90.0, 10.0, -5.0],
+            [-84.0, -25.0, 20.0],
+            [170.0, 3.0, 29.0],
+            [0.0, 0.0, 0.0],
+        ] {
+            let r = heading_rotation(h);
+            let back = heading_angles(&r);
+            for (a, b) in back.iter().zip(&h) {
+                assert!((a - b).abs() < 1e-9, "{back:?} vs {h:?}");
+            }
+            let g = root_angles(&r);
+            let again = euler([0, 1, 2], g);
+            assert!((again - r).norm() < 1e-9);
+        }
+    }
 
     #[test]
     fn euler_xyz_is_rz_ry_rx() {

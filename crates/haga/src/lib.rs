@@ -13,13 +13,17 @@
 
 pub mod data;
 mod error;
+pub mod estimate;
 pub mod fitness;
 pub mod io;
 pub mod kinematics;
+pub mod metrics;
 pub mod mocap;
 pub mod optim;
 pub mod render;
 pub mod shape;
 pub mod subspace;
+pub mod synthetic;
+pub mod track;
 
 pub use error::{Error, Result};

@@ -7,13 +7,17 @@
 //! per-gene domain round by round (Eqs. 7–8) inside the unit cube.
 //!
 //! Hand-written: the AGA/HAGA operators and schedules are the paper's own; random search is a
-//! few lines. (CMA-ES and the annealed particle filter are to come as baselines.)
+//! few lines; the annealed particle filter has no crate. CMA-ES comes from the `cmaes` crate.
 
 mod aga;
+mod apf;
+mod cma;
 mod haga;
 pub mod pose;
 
-pub use aga::{Acceptance, Aga, AgaParams};
+pub use aga::{Acceptance, Aga, AgaParams, Mutation, apply_operator};
+pub use apf::{AnnealedParticleFilter, ApfParams};
+pub use cma::{CmaEs, CmaEsParams};
 pub use haga::{Haga, HagaParams};
 
 use rand::{Rng, RngExt};

@@ -1,13 +1,18 @@
 //! The pose search space (paper §4.1, Eq. 6): genes in (0, 1) map linearly onto the global
 //! rotation `x_g` and the subspace coordinates `x_s`.
 //!
-//! Gene layout: `[ry, rx, rz, x_s,1 … x_s,m]` in the fitness camera's frame (root rotation
-//! angles, degrees): gene 0 is the yaw `ry` over the full circle (−180°, 180°] (circular, see
-//! [`super::HagaParams::circular`]); gene 1 the pitch `rx` and gene 2 the roll `rz` within
-//! `±pitch_deg` and `±roll_deg`; genes 3… the subspace coordinates within the training range
-//! widened by `margin` of its width on each side.
+//! Gene layout: `[yaw, pitch, roll, x_s,1 … x_s,m]`. The global rotation is parametrised as a
+//! heading in the fitness camera's frame, `R_y(yaw)·R_x(pitch)·R_z(roll)`
+//! ([`crate::kinematics::heading_rotation`]), not as the ASF root's Euler angles: those have
+//! their gimbal lock at a yaw of ±90°, which is the side view, where pitch and roll become
+//! the same rotation and a bounded search cannot represent the true pose. Gene 0 is the yaw
+//! over the full circle (−180°, 180°] (circular, see [`super::HagaParams::circular`]); gene 1
+//! the pitch and gene 2 the roll within `±pitch_deg` and `±roll_deg`; genes 3… the subspace
+//! coordinates within the training range widened by `margin` of its width on each side.
+//! [`PoseSpace::decode`] returns the root rotation angles the fitness takes.
 
 use crate::fitness::{Fitness, FitnessBuffers};
+use crate::kinematics::{heading_angles, heading_rotation, root_angles};
 use crate::optim::CostFunction;
 use crate::subspace::MotionSubspace;
 
@@ -60,28 +65,44 @@ impl PoseSpace {
         3 + self.xs_lo.len()
     }
 
-    /// Genes → (global rotation `[rx, ry, rz]`, subspace coordinates).
-    pub fn decode(&self, genes: &[f64], xs: &mut [f64]) -> [f64; 3] {
-        let ry = -180.0 + 360.0 * genes[0];
-        let rx = self.pitch_deg * (2.0 * genes[1] - 1.0);
-        let rz = self.roll_deg * (2.0 * genes[2] - 1.0);
+    /// Genes → (heading `[yaw, pitch, roll]`, subspace coordinates).
+    pub fn decode_heading(&self, genes: &[f64], xs: &mut [f64]) -> [f64; 3] {
+        let yaw = -180.0 + 360.0 * genes[0];
+        let pitch = self.pitch_deg * (2.0 * genes[1] - 1.0);
+        let roll = self.roll_deg * (2.0 * genes[2] - 1.0);
         for (k, x) in xs.iter_mut().enumerate() {
             *x = self.xs_lo[k] + genes[3 + k] * (self.xs_hi[k] - self.xs_lo[k]);
         }
-        [rx, ry, rz]
+        [yaw, pitch, roll]
     }
 
-    /// (global rotation, subspace coordinates) → genes (clamped into [0, 1], yaw wrapped).
-    pub fn encode(&self, global: [f64; 3], xs: &[f64]) -> Vec<f64> {
+    /// Genes → (root rotation angles `[rx, ry, rz]` for the fitness, subspace coordinates).
+    pub fn decode(&self, genes: &[f64], xs: &mut [f64]) -> [f64; 3] {
+        root_of_heading(self.decode_heading(genes, xs))
+    }
+
+    /// (heading `[yaw, pitch, roll]`, subspace coordinates) → genes (clamped into [0, 1], yaw
+    /// wrapped).
+    pub fn encode(&self, heading: [f64; 3], xs: &[f64]) -> Vec<f64> {
         let mut g = Vec::with_capacity(self.dim());
-        g.push(((global[1] + 180.0) / 360.0).rem_euclid(1.0));
-        g.push(((global[0] / self.pitch_deg + 1.0) / 2.0).clamp(0.0, 1.0));
-        g.push(((global[2] / self.roll_deg + 1.0) / 2.0).clamp(0.0, 1.0));
+        g.push(((heading[0] + 180.0) / 360.0).rem_euclid(1.0));
+        g.push(((heading[1] / self.pitch_deg + 1.0) / 2.0).clamp(0.0, 1.0));
+        g.push(((heading[2] / self.roll_deg + 1.0) / 2.0).clamp(0.0, 1.0));
         for (k, &x) in xs.iter().enumerate() {
             g.push(((x - self.xs_lo[k]) / (self.xs_hi[k] - self.xs_lo[k])).clamp(0.0, 1.0));
         }
         g
     }
+}
+
+/// Root rotation angles of a heading (see the module documentation).
+pub fn root_of_heading(heading: [f64; 3]) -> [f64; 3] {
+    root_angles(&heading_rotation(heading))
+}
+
+/// The heading of root rotation angles.
+pub fn heading_of_root(root: [f64; 3]) -> [f64; 3] {
+    heading_angles(&crate::kinematics::euler([0, 1, 2], root))
 }
 
 /// The fitness as a [`CostFunction`] over a [`PoseSpace`]; a pose whose outline cannot be
@@ -141,11 +162,14 @@ mod tests {
         let space = PoseSpace::new(&sub);
         assert_eq!(space.dim(), 8);
         let xs = sub.coords[17].clone();
-        let g = space.encode([12.0, -95.0, -7.5], &xs);
+        let g = space.encode([-95.0, 12.0, -7.5], &xs);
         let mut back = vec![0.0; 5];
-        let glob = space.decode(&g, &mut back);
-        assert!((glob[0] - 12.0).abs() < 1e-9 && (glob[1] + 95.0).abs() < 1e-9);
+        let glob = space.decode_heading(&g, &mut back);
+        assert!((glob[0] + 95.0).abs() < 1e-9 && (glob[1] - 12.0).abs() < 1e-9);
         assert!((glob[2] + 7.5).abs() < 1e-9);
+        let root = space.decode(&g, &mut back);
+        let h = heading_of_root(root);
+        assert!(h.iter().zip(&glob).all(|(a, b)| (a - b).abs() < 1e-9));
         for (a, b) in back.iter().zip(&xs) {
             assert!((a - b).abs() < 1e-9);
         }

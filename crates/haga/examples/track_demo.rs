@@ -1,0 +1,116 @@
+//! Tracking on a rendered test sequence, for tuning: learn walking from 07_01, render a test
+//! trial (every 4th frame = 30 Hz, side view, noise 1) with the independent renderer, track
+//! it and print μ_seq (raw and left–right resolved) beside the floor and mean-pose rows.
+//!
+//! Run: `cargo run --release -p haga --example track_demo -- 35.asf 35_01.amc [key=value …]`
+//! with keys lambda, mu, gens, step, momentum, budget, noise, yaw.
+
+use haga::metrics::{evaluate, reference_errors};
+use haga::mocap::{Motion, Skeleton};
+use haga::shape::{Observation, ObserveParams};
+use haga::subspace::{SubspaceParams, TrainingSet};
+use haga::synthetic::{SequenceParams, render_sequence};
+use haga::track::{TrackParams, Tracker};
+use rand::SeedableRng;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let d = haga::data::locate_data(None)?;
+    let asf = args.first().map_or("07.asf", |s| s.as_str());
+    let amc = args.get(1).map_or("07_02.amc", |s| s.as_str());
+    let mut tp = TrackParams::default();
+    let mut sp = SequenceParams::default();
+    let mut seed = 1u64;
+    for kv in args.iter().skip(2) {
+        let (k, v) = kv.split_once('=').ok_or("key=value")?;
+        let x: f64 = v.parse()?;
+        match k {
+            "lambda" => tp.lambda = x as usize,
+            "mu" => tp.mu = x as usize,
+            "gens" => tp.generations = x as usize,
+            "step" => tp.coord_step = x,
+            "gstep" => tp.global_step_deg = [x / 2.0, x, x / 2.0],
+            "momentum" => tp.momentum = x,
+            "budget" => tp.init.budget = x as usize,
+            "noise" => sp.noise = x as u8,
+            "yaw" => sp.view.yaw_deg = x,
+            "seed" => seed = x as u64,
+            "flip" => tp.flip_margin = x,
+            "reinit" => tp.reinit_factor = x,
+            _ => return Err(format!("unknown key {k}").into()),
+        }
+    }
+    let s07 = Skeleton::from_asf_file(d.join("cmu/07.asf"))?;
+    let train = Motion::from_amc_file(d.join("cmu/07_01.amc"), &s07)?;
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+    let sub =
+        SubspaceParams::default().fit(&[TrainingSet::whole("07_01", &s07, &train)], &mut rng)?;
+    let skel = Skeleton::from_asf_file(d.join("cmu").join(asf))?;
+    let test = Motion::from_amc_file(d.join("cmu").join(amc), &skel)?;
+    let seq = render_sequence(&skel, &test, &sp)?;
+    let mut tracker = Tracker::new(&sub, tp)?;
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+    let t0 = std::time::Instant::now();
+    let mut est = Vec::new();
+    let (mut evals, mut reinits, mut flips) = (0, 0, 0);
+    let (mut obs_ms, mut track_ms) = (0.0, 0.0);
+    for mask in &seq.masks {
+        let t = std::time::Instant::now();
+        let obs = Observation::from_mask(mask, &ObserveParams::default())?;
+        obs_ms += t.elapsed().as_secs_f64() * 1e3;
+        let r = tracker.step(&obs, &mut rng)?;
+        track_ms += r.millis;
+        evals += r.estimate.evaluations;
+        reinits += usize::from(r.reinit);
+        flips += usize::from(r.flipped);
+        if std::env::var_os("VERBOSE").is_some() {
+            let k = est.len();
+            let t = &seq.truth_camera[k];
+            let fit =
+                haga::fitness::Fitness::new(&sub, &obs, haga::fitness::FitnessParams::default());
+            let mut buf = haga::fitness::FitnessBuffers::default();
+            let tc = fit.cost_subspace(t.root_rotation, &sub.project(&t.joints), &mut buf)?;
+            let tf = fit.cost_joints(t.root_rotation, &t.joints, &mut buf)?;
+            let th = haga::optim::pose::heading_of_root(t.root_rotation);
+            print!("truth cost {tc:6.2} (full {tf:6.2}) ");
+            println!(
+                "{k:3} cost {:6.2} evals {:4} yaw {:7.1} (true {:7.1}) pitch {:5.1} ({:5.1}) roll {:5.1} ({:5.1}) D {:5.2} reinit {} flip {}",
+                r.estimate.cost,
+                r.estimate.evaluations,
+                r.estimate.heading[0],
+                th[0],
+                r.estimate.heading[1],
+                th[1],
+                r.estimate.heading[2],
+                th[2],
+                haga::metrics::joint_error_deg(&r.estimate.joints, &t.joints),
+                r.reinit,
+                r.flipped
+            );
+        }
+        est.push(r.estimate.pose());
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    eprintln!(
+        "observations {obs_ms:.0} ms, tracker {track_ms:.0} ms (first frame {:.0} ms)",
+        0.0
+    );
+    let rep = evaluate(&skel, &seq.truth_camera, &est)?;
+    let (floor, mean) = reference_errors(&sub, &seq.truth);
+    println!(
+        "{amc}: {} frames, {:.1} fps, {:.0} evals/frame, reinit {}, flips {}: mu {:.2} raw, {:.2} LR (sigma {:.2}), yaw err {:.1}°, MPJPE {:.0} mm | floor {:.2}, mean pose {:.2}",
+        rep.frames,
+        rep.frames as f64 / secs,
+        evals as f64 / rep.frames as f64,
+        reinits - 1,
+        flips,
+        rep.mu_seq_deg,
+        rep.mu_seq_lr_deg,
+        rep.sigma_seq_lr_deg,
+        rep.global_rotation_deg,
+        rep.mpjpe_mm,
+        floor,
+        mean
+    );
+    Ok(())
+}

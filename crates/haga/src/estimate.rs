@@ -1,0 +1,399 @@
+//! Pose estimation from one silhouette (paper §4): search the global rotation and the
+//! subspace coordinates with any optimizer of [`crate::optim`] at a fixed evaluation budget.
+//!
+//! The search space is [`PoseSpace`] (Eq. 6). HAGA runs with the paper's settings (§4.3.1:
+//! `S_t = 3, N_t = 3, E_t = 5`; first round over the global rotation only, the body pose
+//! fixed to a randomly chosen k-means centre). Every optimizer gets the same budget, the same
+//! cost (Eq. 3) and the same seeded RNG stream, so they can be compared directly.
+//!
+//! A silhouette cannot tell a pose from its *depth twin*: the body reflected through a plane
+//! facing the camera, i.e. the left–right mirrored pose turned so that its outline is the
+//! same ([`Twins`]). Under orthographic projection the two outlines are identical; under
+//! perspective they differ slightly. The tracker keeps both hypotheses in play.
+//!
+//! ```no_run
+//! # use haga::{estimate::*, shape::*, subspace::MotionSubspace};
+//! # use rand::SeedableRng;
+//! let model = MotionSubspace::load("walk.json".as_ref())?;
+//! let obs = Observation::from_file("frame_00001.png".as_ref(), &ObserveParams::default())?;
+//! let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+//! let e = estimate(&model, &obs, &EstimateParams::default(), &mut rng)?;
+//! println!("cost {} after {} evaluations, yaw {}°", e.cost, e.evaluations, e.global[1]);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use crate::fitness::{Fitness, FitnessParams};
+use crate::kinematics::{Kinematics, heading_angles, heading_rotation, zyx_angles};
+use crate::mocap::{Mirror, MocapError, Pose};
+use crate::optim::pose::{GLOBAL_GENES, PoseCost, PoseSpace, YAW_GENE, root_of_heading};
+use crate::optim::{
+    Aga, AgaParams, AnnealedParticleFilter, ApfParams, CmaEs, CmaEsParams, Haga, HagaParams,
+    Observer, OptimError, OptimResult, Optimizer, Problem, RandomSearch,
+};
+use crate::shape::Observation;
+use crate::subspace::MotionSubspace;
+use nalgebra::Matrix3;
+use rand::Rng;
+
+/// Which optimizer searches the pose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OptimizerKind {
+    /// HAGA (§4.2), the paper's method.
+    Haga,
+    /// AGA (§4.1) over the whole space.
+    Aga,
+    /// CMA-ES with IPOP restarts (`cmaes` crate).
+    Cmaes,
+    /// Deutscher's annealed particle filter.
+    Apf,
+    /// Uniform random search.
+    Random,
+}
+
+impl OptimizerKind {
+    /// Every optimizer, HAGA first.
+    pub const ALL: [OptimizerKind; 5] = [
+        OptimizerKind::Haga,
+        OptimizerKind::Aga,
+        OptimizerKind::Cmaes,
+        OptimizerKind::Apf,
+        OptimizerKind::Random,
+    ];
+
+    /// The name used on the command line and in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            OptimizerKind::Haga => "haga",
+            OptimizerKind::Aga => "aga",
+            OptimizerKind::Cmaes => "cmaes",
+            OptimizerKind::Apf => "apf",
+            OptimizerKind::Random => "random",
+        }
+    }
+}
+
+impl std::str::FromStr for OptimizerKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name().eq_ignore_ascii_case(s))
+            .ok_or_else(|| format!("unknown optimizer `{s}` (haga, aga, cmaes, apf, random)"))
+    }
+}
+
+/// Parameters of [`estimate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct EstimateParams {
+    /// The optimizer.
+    pub optimizer: OptimizerKind,
+    /// Evaluations of the cost.
+    pub budget: usize,
+    /// The fitness.
+    pub fitness: FitnessParams,
+    /// Half-range of the searched pitch (degrees).
+    pub pitch_deg: f64,
+    /// Half-range of the searched roll (degrees).
+    pub roll_deg: f64,
+    /// Margin around the training range of each subspace coordinate (fraction of its width).
+    pub margin: f64,
+    /// AGA parameters (for AGA and HAGA; default the paper's `S_t = 3, N_t = 3, E_t = 5`).
+    pub aga: AgaParams,
+}
+
+impl Default for EstimateParams {
+    fn default() -> Self {
+        Self {
+            optimizer: OptimizerKind::Haga,
+            budget: 1500,
+            fitness: FitnessParams::default(),
+            pitch_deg: 30.0,
+            roll_deg: 30.0,
+            margin: 0.1,
+            aga: AgaParams::default(),
+        }
+    }
+}
+
+/// Errors of pose estimation.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum EstimateError {
+    /// An optimizer rejected its parameters.
+    #[error(transparent)]
+    Optim(#[from] OptimError),
+    /// The budget is zero.
+    #[error("the evaluation budget must be at least 1")]
+    NoBudget,
+    /// The skeleton cannot be mirrored (for the depth twin).
+    #[error(transparent)]
+    Mirror(#[from] MocapError),
+}
+
+/// One estimated pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    /// Global rotation as root rotation angles (rx, ry, rz in degrees, fitness camera frame;
+    /// what an AMC file stores).
+    pub global: [f64; 3],
+    /// The same rotation as a heading `[yaw, pitch, roll]` (degrees; see
+    /// [`crate::kinematics::heading_rotation`]).
+    pub heading: [f64; 3],
+    /// Subspace coordinates.
+    pub coords: Vec<f64>,
+    /// All joint DOFs (Eq. 1).
+    pub joints: Vec<f64>,
+    /// Eq. (3) cost.
+    pub cost: f64,
+    /// Evaluations used.
+    pub evaluations: usize,
+}
+
+impl Estimate {
+    /// The estimate as a full pose (root translation zero).
+    pub fn pose(&self) -> Pose {
+        Pose {
+            root_translation: [0.0; 3],
+            root_rotation: self.global,
+            joints: self.joints.clone(),
+        }
+    }
+}
+
+/// The pose space of `params` for a subspace.
+pub fn pose_space(subspace: &MotionSubspace, params: &EstimateParams) -> PoseSpace {
+    PoseSpace::with(subspace, params.pitch_deg, params.roll_deg, params.margin)
+}
+
+/// The paper's HAGA preset for a pose space: first round over the global rotation with the
+/// body at a k-means centre, yaw circular.
+pub fn haga_preset(subspace: &MotionSubspace, space: &PoseSpace, aga: AgaParams) -> Haga {
+    Haga {
+        params: HagaParams {
+            aga,
+            first_round_free: GLOBAL_GENES.to_vec(),
+            first_round_bases: subspace
+                .centres
+                .iter()
+                .map(|c| space.encode([0.0; 3], c))
+                .collect(),
+            circular: vec![YAW_GENE],
+            ..Default::default()
+        },
+    }
+}
+
+/// Runs optimizer `kind` on a problem (shared by [`estimate`] and the experiments).
+pub fn run_optimizer<F: crate::optim::CostFunction, R: Rng + ?Sized>(
+    kind: OptimizerKind,
+    subspace: &MotionSubspace,
+    space: &PoseSpace,
+    aga: AgaParams,
+    problem: &mut Problem<F>,
+    rng: &mut R,
+    observer: &mut dyn Observer,
+) -> Result<OptimResult, OptimError> {
+    match kind {
+        OptimizerKind::Haga => haga_preset(subspace, space, aga).minimize(problem, rng, observer),
+        OptimizerKind::Aga => Aga { params: aga }.minimize(problem, rng, observer),
+        OptimizerKind::Cmaes => CmaEs {
+            params: CmaEsParams {
+                circular: vec![YAW_GENE],
+                ..Default::default()
+            },
+        }
+        .minimize(problem, rng, observer),
+        OptimizerKind::Apf => AnnealedParticleFilter {
+            params: ApfParams {
+                circular: vec![YAW_GENE],
+                ..Default::default()
+            },
+        }
+        .minimize(problem, rng, observer),
+        OptimizerKind::Random => RandomSearch.minimize(problem, rng, observer),
+    }
+}
+
+/// Estimates the pose in one observation (see the module documentation).
+pub fn estimate<R: Rng + ?Sized>(
+    subspace: &MotionSubspace,
+    observation: &Observation,
+    params: &EstimateParams,
+    rng: &mut R,
+) -> Result<Estimate, EstimateError> {
+    estimate_observed(
+        subspace,
+        observation,
+        params,
+        rng,
+        &mut crate::optim::NoObserver,
+    )
+}
+
+/// [`estimate`] with an observer of the optimizer's rounds.
+pub fn estimate_observed<R: Rng + ?Sized>(
+    subspace: &MotionSubspace,
+    observation: &Observation,
+    params: &EstimateParams,
+    rng: &mut R,
+    observer: &mut dyn Observer,
+) -> Result<Estimate, EstimateError> {
+    if params.budget == 0 {
+        return Err(EstimateError::NoBudget);
+    }
+    let space = pose_space(subspace, params);
+    let fitness = Fitness::new(subspace, observation, params.fitness);
+    let mut problem = Problem::new(PoseCost::new(&fitness, space.clone()), params.budget);
+    let r = run_optimizer(
+        params.optimizer,
+        subspace,
+        &space,
+        params.aga,
+        &mut problem,
+        rng,
+        observer,
+    )?;
+    let mut coords = vec![0.0; subspace.dim()];
+    let heading = space.decode_heading(&r.genes, &mut coords);
+    Ok(Estimate {
+        global: root_of_heading(heading),
+        heading,
+        joints: subspace.reconstruct(&coords),
+        coords,
+        cost: r.cost,
+        evaluations: r.evaluations,
+    })
+}
+
+/// The depth reflection `D` of the camera frame and the skeleton's mirror `M`.
+fn reflections() -> (Matrix3<f64>, Matrix3<f64>) {
+    (
+        Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 1.0, -1.0)),
+        Matrix3::from_diagonal(&nalgebra::Vector3::new(-1.0, 1.0, 1.0)),
+    )
+}
+
+/// Depth twins: the left–right mirrored pose, turned so that it casts the same silhouette
+/// (see the module documentation).
+///
+/// With `G` the root's rotation in the camera frame and `M = diag(−1, 1, 1)` the skeleton's
+/// mirror (its x = 0 plane, [`Mirror`]), the twin's rotation is `G' = D·G·M` with
+/// `D = diag(1, 1, −1)` the reflection of camera depth: every body point `G·p` maps to
+/// `D·G·p`, which projects to the same image point under orthographic projection.
+#[derive(Debug, Clone)]
+pub struct Twins {
+    mirror: Mirror,
+    fk: Kinematics,
+}
+
+impl Twins {
+    /// Twins of poses of `skeleton`.
+    pub fn new(skeleton: &crate::mocap::Skeleton) -> Result<Self, MocapError> {
+        Ok(Self {
+            mirror: Mirror::new(skeleton)?,
+            fk: Kinematics::new(skeleton),
+        })
+    }
+
+    /// The mirror of a joint vector.
+    pub fn mirror_joints(&self, joints: &[f64], out: &mut [f64]) {
+        self.mirror.mirror_joints_into(joints, out);
+    }
+
+    /// The twin's global rotation.
+    pub fn twin_global(&self, global: [f64; 3]) -> [f64; 3] {
+        let pose = Pose {
+            root_translation: [0.0; 3],
+            root_rotation: global,
+            joints: Vec::new(),
+        };
+        let g = self.fk.root_rotation(&pose);
+        let (d, m) = reflections();
+        let [z, y, x] = zyx_angles(&(d * g * m));
+        [x, y, z]
+    }
+
+    /// The twin's heading (`[yaw, pitch, roll]`, CMU root).
+    pub fn twin_heading(&self, heading: [f64; 3]) -> [f64; 3] {
+        let (d, m) = reflections();
+        heading_angles(&(d * heading_rotation(heading) * m))
+    }
+
+    /// The twin of a whole pose (root translation kept).
+    pub fn twin_pose(&self, pose: &Pose) -> Pose {
+        let mut joints = vec![0.0; pose.joints.len()];
+        self.mirror_joints(&pose.joints, &mut joints);
+        Pose {
+            root_translation: pose.root_translation,
+            root_rotation: self.twin_global(pose.root_rotation),
+            joints,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn optimizer_names_round_trip() {
+        for k in OptimizerKind::ALL {
+            assert_eq!(k.name().parse::<OptimizerKind>().unwrap(), k);
+        }
+        assert!("simplex".parse::<OptimizerKind>().is_err());
+    }
+
+    #[test]
+    fn depth_twin_has_the_same_orthographic_outline_shape() {
+        let d = crate::data::locate_data(None).unwrap();
+        let s = crate::mocap::Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
+        let m = crate::mocap::Motion::from_amc_file(d.join("cmu/07_01.amc"), &s).unwrap();
+        // Exact mirror images need equal left and right bone lengths.
+        let s = crate::mocap::symmetrized(&s);
+        let twins = Twins::new(&s).unwrap();
+        let fk = Kinematics::new(&s);
+        let mut a = crate::kinematics::JointPositions::default();
+        let mut b = crate::kinematics::JointPositions::default();
+        for (f, global) in [(10, [5.0, 80.0, -3.0]), (150, [-10.0, -30.0, 8.0])] {
+            let mut p = m.frames[f].clone();
+            p.root_translation = [0.0; 3];
+            p.root_rotation = global;
+            let t = twins.twin_pose(&p);
+            assert!(
+                twins
+                    .twin_global(t.root_rotation)
+                    .iter()
+                    .zip(&global)
+                    .all(|(x, y)| (x - y).abs() < 1e-9)
+            );
+            let h = crate::optim::pose::heading_of_root(global);
+            let th = crate::optim::pose::heading_of_root(t.root_rotation);
+            assert!(
+                twins
+                    .twin_heading(h)
+                    .iter()
+                    .zip(&th)
+                    .all(|(x, y)| (x - y).abs() < 1e-9)
+            );
+            fk.forward(&p, &mut a);
+            fk.forward(&t, &mut b);
+            // Every joint's (x, y) matches after swapping left and right, depth is negated:
+            // compare the sorted sets of image points.
+            let key = |v: &nalgebra::Vector3<f64>| {
+                ((v.x * 1e6).round() as i64, (v.y * 1e6).round() as i64)
+            };
+            let mut pa: Vec<_> = a.bone_end.iter().map(key).collect();
+            let mut pb: Vec<_> = b.bone_end.iter().map(key).collect();
+            pa.sort_unstable();
+            pb.sort_unstable();
+            let worst = pa
+                .iter()
+                .zip(&pb)
+                .map(|(x, y)| (x.0 - y.0).abs().max((x.1 - y.1).abs()))
+                .max()
+                .unwrap();
+            assert!(worst <= 2, "image points differ by {worst}e-6 units");
+        }
+    }
+}

@@ -1,0 +1,520 @@
+//! Tracking through an image sequence (paper §5.1): a (μ/μ, λ) evolution strategy around the
+//! previous state, its candidates evolved with AGA's operators, initialised by HAGA.
+//!
+//! **State** `x = [yaw, pitch, roll, x_s,1 … x_s,m]` (the global rotation as a heading in
+//! degrees, fitness camera frame, see [`crate::optim::pose`]; then the subspace coordinates). **Step matrix** `C` (diagonal, §5.1 step 1): for
+//! the subspace coordinates, `coord_step ×` the root-mean-square frame-to-frame change of
+//! that coordinate over the training sequence, rescaled from the training frame rate to the
+//! sequence's (a coordinate moves 4× as far between 30 Hz frames as between 120 Hz ones);
+//! for the global angles, `global_step_deg` per 1/30 s, rescaled likewise. The leading
+//! components, which dominate the topology (footnote 2), therefore get the longest axes.
+//!
+//! **One frame** (steps 2–6): `λ` standard-normal vectors `z_i` are mapped to candidates
+//! `x_t + C·z_i` (step 3) and evolved for `generations` generations with Table 2's operators
+//! (step 4: generation `g` applies operator `g mod 5` to every `z_i`; mutations draw fresh
+//! N(0, 1) genes; an offspring replaces its parent when it is not worse). The `μ` best
+//! vectors seen give the progress vector `⟨z⟩` (Eq. 13) and the next state
+//! `x_t + C·⟨z⟩` (Eq. 14).
+//!
+//! Beyond the paper (all parameters):
+//! * **Prediction**: the search is centred on `x_t + momentum·(x_t − x_{t−1})` (0 gives the
+//!   paper's random walk).
+//! * **Best of recombinant and candidates**: the recombinant of Eq. (14) is evaluated and
+//!   kept unless the single best candidate has a lower cost.
+//! * **Lost track**: a cost above `reinit_factor ×` the median of the last `reinit_window`
+//!   frames re-runs HAGA on that frame; the HAGA pose (or its depth twin, whichever is closer
+//!   to the previous pose) replaces the tracked one when its cost is lower.
+//! * **Left–right flips**: each frame the depth twin of the estimate ([`Twins`]) is scored
+//!   too and taken only when its cost is lower by more than `flip_margin` (relative), so
+//!   temporal consistency wins ties; flips are counted.
+//! * **Parallelism**: the candidates of one generation are evaluated in parallel (rayon);
+//!   every random number is drawn before, on the caller's RNG, so results do not depend on
+//!   the thread count.
+
+use crate::estimate::{Estimate, EstimateError, EstimateParams, Twins, estimate, pose_space};
+use crate::fitness::{Fitness, FitnessBuffers};
+use crate::optim::OptimError;
+use crate::optim::pose::{PoseSpace, root_of_heading};
+use crate::shape::Observation;
+use crate::subspace::MotionSubspace;
+use rand::{Rng, RngExt};
+use rayon::prelude::*;
+
+/// Parameters of the [`Tracker`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackParams {
+    /// `μ`: vectors averaged into the progress vector.
+    pub mu: usize,
+    /// `λ`: candidates per generation.
+    pub lambda: usize,
+    /// Generations of AGA evolution per frame (0: the plain (μ/μ, λ)-ES).
+    pub generations: usize,
+    /// Scale of the coordinates' step lengths (× their RMS per-frame change).
+    pub coord_step: f64,
+    /// Step lengths of yaw, pitch and roll in degrees per 1/30 s.
+    pub global_step_deg: [f64; 3],
+    /// Frame rate of the image sequence (Hz).
+    pub frame_rate: f64,
+    /// Constant-velocity prediction factor (0: none, the paper).
+    pub momentum: f64,
+    /// Single-image estimation for the first frame and re-initialisations.
+    pub init: EstimateParams,
+    /// Re-initialise when the cost exceeds this factor × the recent median (∞: never).
+    pub reinit_factor: f64,
+    /// Frames in the recent median.
+    pub reinit_window: usize,
+    /// Relative cost margin a depth twin must win by to replace the estimate (∞: never).
+    pub flip_margin: f64,
+}
+
+impl Default for TrackParams {
+    fn default() -> Self {
+        Self {
+            mu: 4,
+            lambda: 12,
+            generations: 6,
+            coord_step: 1.0,
+            global_step_deg: [3.0, 1.5, 1.5],
+            frame_rate: 30.0,
+            momentum: 0.5,
+            init: EstimateParams {
+                budget: 2000,
+                ..EstimateParams::default()
+            },
+            reinit_factor: 2.0,
+            reinit_window: 9,
+            flip_margin: 0.05,
+        }
+    }
+}
+
+impl TrackParams {
+    /// Checks the parameters.
+    pub fn check(&self) -> Result<(), OptimError> {
+        let bad = |m: &str| Err(OptimError::InvalidParameter(m.to_string()));
+        if self.lambda == 0 || self.mu == 0 || self.mu > self.lambda * (self.generations + 1) {
+            return bad("tracking needs 1 ≤ μ ≤ λ·(generations + 1)");
+        }
+        if !(self.coord_step > 0.0 && self.coord_step.is_finite())
+            || self
+                .global_step_deg
+                .iter()
+                .any(|s| !(*s >= 0.0 && s.is_finite()))
+        {
+            return bad("step lengths must be finite and positive");
+        }
+        if !(self.frame_rate > 0.0 && self.frame_rate.is_finite()) {
+            return bad("the frame rate must be positive");
+        }
+        if !(0.0..=1.0).contains(&self.momentum) {
+            return bad("momentum must be in [0, 1]");
+        }
+        if self.reinit_factor.is_nan() || self.reinit_factor <= 1.0 || self.flip_margin.is_nan() {
+            return bad("reinit_factor must exceed 1; flip_margin must be a number");
+        }
+        Ok(())
+    }
+}
+
+/// The result for one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameResult {
+    /// The estimate (cost and evaluations of this frame).
+    pub estimate: Estimate,
+    /// Milliseconds spent on the frame.
+    pub millis: f64,
+    /// HAGA re-initialised the track on this frame (always true on the first).
+    pub reinit: bool,
+    /// The depth twin replaced the estimate on this frame.
+    pub flipped: bool,
+}
+
+/// The tracker's state between frames (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct Tracker<'a> {
+    subspace: &'a MotionSubspace,
+    params: TrackParams,
+    space: PoseSpace,
+    step: Vec<f64>,
+    twins: Twins,
+    state: Option<Vec<f64>>,
+    previous: Option<Vec<f64>>,
+    recent: Vec<f64>,
+    pool: std::cell::RefCell<Vec<FitnessBuffers>>,
+}
+
+/// Root-mean-square frame-to-frame change of each coordinate over consecutive training
+/// frames, and the training frame rate.
+fn coordinate_speed(subspace: &MotionSubspace) -> (Vec<f64>, f64) {
+    let m = subspace.dim();
+    let mut sum = vec![0.0; m];
+    let mut n = 0usize;
+    for i in 1..subspace.coords.len() {
+        let (a, b) = (subspace.frames[i - 1], subspace.frames[i]);
+        if a.source == b.source && b.frame == a.frame + 1 {
+            for (k, s) in sum.iter_mut().enumerate() {
+                let d = subspace.coords[i][k] - subspace.coords[i - 1][k];
+                *s += d * d;
+            }
+            n += 1;
+        }
+    }
+    let rate = subspace
+        .sources
+        .first()
+        .map_or(crate::mocap::CMU_FRAME_RATE, |s| s.frame_rate);
+    if n == 0 {
+        // No consecutive frames: fall back to a tenth of each coordinate's spread.
+        return (subspace.coord_std.iter().map(|s| 0.1 * s).collect(), rate);
+    }
+    (sum.iter().map(|s| (s / n as f64).sqrt()).collect(), rate)
+}
+
+fn normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
+    let u1: f64 = rng.random::<f64>().max(1e-300);
+    let u2: f64 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// Table 2's operator `op` on a standard-normal vector; mutations draw fresh N(0, 1) genes.
+fn evolve<R: Rng + ?Sized>(op: usize, z: &mut [f64], rng: &mut R) {
+    let n = z.len();
+    match op {
+        0..=2 => crate::optim::apply_operator(op, z, crate::optim::Mutation::Uniform, rng),
+        3 => {
+            let k = rng.random_range(0..n);
+            z[k] = normal(rng);
+        }
+        _ => {
+            let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
+            for g in &mut z[a.min(b)..=a.max(b)] {
+                *g = normal(rng);
+            }
+        }
+    }
+}
+
+impl<'a> Tracker<'a> {
+    /// A tracker in `subspace`.
+    pub fn new(subspace: &'a MotionSubspace, params: TrackParams) -> Result<Self, EstimateError> {
+        params.check()?;
+        let (speed, rate) = coordinate_speed(subspace);
+        let ratio = rate / params.frame_rate;
+        let g = 30.0 / params.frame_rate;
+        let mut step: Vec<f64> = params.global_step_deg.iter().map(|s| s * g).collect();
+        step.extend(speed.iter().map(|v| params.coord_step * v * ratio));
+        Ok(Self {
+            subspace,
+            space: pose_space(subspace, &params.init),
+            twins: Twins::new(&subspace.skeleton)?,
+            params,
+            step,
+            state: None,
+            previous: None,
+            recent: Vec::new(),
+            pool: std::cell::RefCell::new(Vec::new()),
+        })
+    }
+
+    /// The diagonal of the step matrix `C`.
+    pub fn step_lengths(&self) -> &[f64] {
+        &self.step
+    }
+
+    /// Keeps a state inside the search space (yaw wrapped to (−180°, 180°]).
+    fn clamp(&self, x: &mut [f64]) {
+        x[0] = 180.0 - (180.0 - x[0]).rem_euclid(360.0);
+        x[1] = x[1].clamp(-self.space.pitch_deg, self.space.pitch_deg);
+        x[2] = x[2].clamp(-self.space.roll_deg, self.space.roll_deg);
+        for (k, v) in x[3..].iter_mut().enumerate() {
+            *v = v.clamp(self.space.xs_lo[k], self.space.xs_hi[k]);
+        }
+    }
+
+    fn state_of(e: &Estimate) -> Vec<f64> {
+        let mut x = e.heading.to_vec();
+        x.extend_from_slice(&e.coords);
+        x
+    }
+
+    fn estimate_of(&self, x: &[f64], cost: f64, evaluations: usize) -> Estimate {
+        let heading = [x[0], x[1], x[2]];
+        Estimate {
+            global: root_of_heading(heading),
+            heading,
+            coords: x[3..].to_vec(),
+            joints: self.subspace.reconstruct(&x[3..]),
+            cost,
+            evaluations,
+        }
+    }
+
+    /// The depth twin of a state, projected back onto the subspace.
+    fn twin_state(&self, x: &[f64]) -> Vec<f64> {
+        let joints = self.subspace.reconstruct(&x[3..]);
+        let mut mirrored = vec![0.0; joints.len()];
+        self.twins.mirror_joints(&joints, &mut mirrored);
+        let mut t = self.twins.twin_heading([x[0], x[1], x[2]]).to_vec();
+        t.extend(self.subspace.project(&mirrored));
+        self.clamp(&mut t);
+        t
+    }
+
+    /// Costs of states, in parallel: one contiguous chunk per worker, each with its own
+    /// long-lived buffers (fresh buffers per call would cost more than the evaluations).
+    fn costs(&self, fitness: &Fitness, states: &[Vec<f64>]) -> Vec<f64> {
+        let workers = rayon::current_num_threads().max(1);
+        let mut pool = self.pool.borrow_mut();
+        if pool.len() < workers {
+            pool.resize_with(workers, FitnessBuffers::default);
+        }
+        let chunk = states.len().div_ceil(workers).max(1);
+        let mut out = vec![f64::INFINITY; states.len()];
+        out.par_chunks_mut(chunk)
+            .zip(states.par_chunks(chunk))
+            .zip(pool.par_iter_mut())
+            .for_each(|((out, states), buf)| {
+                for (c, x) in out.iter_mut().zip(states) {
+                    *c = fitness
+                        .cost_subspace(root_of_heading([x[0], x[1], x[2]]), &x[3..], buf)
+                        .unwrap_or(f64::INFINITY);
+                }
+            });
+        out
+    }
+
+    /// Squared joint-space distance of two states' poses.
+    fn joint_distance(&self, a: &[f64], b: &[f64]) -> f64 {
+        let (ja, jb) = (
+            self.subspace.reconstruct(&a[3..]),
+            self.subspace.reconstruct(&b[3..]),
+        );
+        let dg: f64 = (0..3)
+            .map(|k| {
+                let d = (a[k] - b[k] + 180.0).rem_euclid(360.0) - 180.0;
+                d * d
+            })
+            .sum();
+        dg + ja
+            .iter()
+            .zip(&jb)
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f64>()
+    }
+
+    /// Runs HAGA on a frame; returns the state (the HAGA pose or its twin, whichever is
+    /// closer to `near`), its cost and the evaluations used.
+    fn initialise<R: Rng + ?Sized>(
+        &self,
+        fitness: &Fitness,
+        observation: &Observation,
+        near: Option<&[f64]>,
+        rng: &mut R,
+    ) -> Result<(Vec<f64>, f64, usize), EstimateError> {
+        let e = estimate(self.subspace, observation, &self.params.init, rng)?;
+        let x = Self::state_of(&e);
+        let Some(near) = near else {
+            return Ok((x, e.cost, e.evaluations));
+        };
+        let t = self.twin_state(&x);
+        if self.joint_distance(&t, near) < self.joint_distance(&x, near) {
+            let c = self.costs(fitness, std::slice::from_ref(&t))[0];
+            Ok((t, c, e.evaluations + 1))
+        } else {
+            Ok((x, e.cost, e.evaluations))
+        }
+    }
+
+    /// Tracks one more frame.
+    pub fn step<R: Rng + ?Sized>(
+        &mut self,
+        observation: &Observation,
+        rng: &mut R,
+    ) -> Result<FrameResult, EstimateError> {
+        let start = std::time::Instant::now();
+        let fitness = Fitness::new(self.subspace, observation, self.params.init.fitness);
+        let p = &self.params;
+        let Some(state) = self.state.clone() else {
+            let (x, cost, evals) = self.initialise(&fitness, observation, None, rng)?;
+            return Ok(self.finish(x, cost, evals, start, true, false));
+        };
+        // Prediction.
+        let mut centre = state.clone();
+        if let Some(prev) = &self.previous {
+            for (k, c) in centre.iter_mut().enumerate() {
+                let mut d = state[k] - prev[k];
+                if k == 0 {
+                    d = (d + 180.0).rem_euclid(360.0) - 180.0;
+                }
+                *c += p.momentum * d;
+            }
+        }
+        self.clamp(&mut centre);
+        let n = centre.len();
+        let to_state = |z: &[f64]| {
+            let mut x: Vec<f64> = centre
+                .iter()
+                .zip(&self.step)
+                .zip(z)
+                .map(|((c, s), z)| c + s * z)
+                .collect();
+            self.clamp(&mut x);
+            x
+        };
+        // Steps 2–3: λ standard-normal vectors; the centre itself is candidate 0.
+        let mut zs: Vec<Vec<f64>> = (0..p.lambda)
+            .map(|i| {
+                if i == 0 {
+                    vec![0.0; n]
+                } else {
+                    (0..n).map(|_| normal(rng)).collect()
+                }
+            })
+            .collect();
+        let mut costs = self.costs(
+            &fitness,
+            &zs.iter().map(|z| to_state(z)).collect::<Vec<_>>(),
+        );
+        let mut evals = zs.len();
+        let mut seen: Vec<(f64, Vec<f64>)> =
+            costs.iter().copied().zip(zs.iter().cloned()).collect();
+        // Step 4: AGA evolution of the z vectors.
+        for g in 0..p.generations {
+            let children: Vec<Vec<f64>> = zs
+                .iter()
+                .map(|z| {
+                    let mut c = z.clone();
+                    evolve(g % 5, &mut c, rng);
+                    c
+                })
+                .collect();
+            let cc = self.costs(
+                &fitness,
+                &children.iter().map(|z| to_state(z)).collect::<Vec<_>>(),
+            );
+            evals += children.len();
+            for (i, (child, c)) in children.into_iter().zip(cc).enumerate() {
+                seen.push((c, child.clone()));
+                if c <= costs[i] {
+                    costs[i] = c;
+                    zs[i] = child;
+                }
+            }
+        }
+        // Steps 5–6: the μ best vectors give the progress vector (Eqs. 13–14).
+        seen.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut progress = vec![0.0; n];
+        for (_, z) in seen.iter().take(p.mu) {
+            for (a, b) in progress.iter_mut().zip(z) {
+                *a += b / p.mu as f64;
+            }
+        }
+        let recombinant = to_state(&progress);
+        let best = to_state(&seen[0].1);
+        let rc = self.costs(&fitness, std::slice::from_ref(&recombinant))[0];
+        evals += 1;
+        let (mut x, mut cost) = if rc <= seen[0].0 {
+            (recombinant, rc)
+        } else {
+            (best, seen[0].0)
+        };
+        // Lost track?
+        let mut reinit = false;
+        if self.recent.len() >= 3 && p.reinit_factor.is_finite() {
+            let mut r = self.recent.clone();
+            r.sort_by(f64::total_cmp);
+            let median = r[r.len() / 2];
+            if cost > p.reinit_factor * median {
+                let (hx, hc, he) = self.initialise(&fitness, observation, Some(&state), rng)?;
+                evals += he;
+                reinit = true;
+                if hc < cost {
+                    x = hx;
+                    cost = hc;
+                }
+            }
+        }
+        // Left–right flip?
+        let mut flipped = false;
+        if p.flip_margin.is_finite() {
+            let t = self.twin_state(&x);
+            let tc = self.costs(&fitness, std::slice::from_ref(&t))[0];
+            evals += 1;
+            if tc < cost * (1.0 - p.flip_margin) {
+                x = t;
+                cost = tc;
+                flipped = true;
+            }
+        }
+        Ok(self.finish(x, cost, evals, start, reinit, flipped))
+    }
+
+    fn finish(
+        &mut self,
+        x: Vec<f64>,
+        cost: f64,
+        evaluations: usize,
+        start: std::time::Instant,
+        reinit: bool,
+        flipped: bool,
+    ) -> FrameResult {
+        let estimate = self.estimate_of(&x, cost, evaluations);
+        // After a jump (re-initialisation, flip) the velocity is unknown.
+        self.previous = if reinit || flipped {
+            None
+        } else {
+            self.state.take()
+        };
+        self.state = Some(x);
+        if cost.is_finite() {
+            self.recent.push(cost);
+            let w = self.params.reinit_window.max(1);
+            if self.recent.len() > w {
+                self.recent.remove(0);
+            }
+        }
+        FrameResult {
+            estimate,
+            millis: start.elapsed().as_secs_f64() * 1e3,
+            reinit,
+            flipped,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn evolve_keeps_length_and_changes_something() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2);
+        for op in 0..5 {
+            let z0: Vec<f64> = (0..8).map(|i| i as f64).collect();
+            let mut changed = false;
+            for _ in 0..20 {
+                let mut z = z0.clone();
+                evolve(op, &mut z, &mut rng);
+                assert_eq!(z.len(), 8);
+                changed |= z != z0;
+            }
+            assert!(changed, "operator {op} never changed the vector");
+        }
+    }
+
+    #[test]
+    fn bad_parameters_are_rejected() {
+        let p = TrackParams {
+            mu: 0,
+            ..TrackParams::default()
+        };
+        assert!(p.check().is_err());
+        let p = TrackParams {
+            momentum: 2.0,
+            ..TrackParams::default()
+        };
+        assert!(p.check().is_err());
+        assert!(TrackParams::default().check().is_ok());
+    }
+}
