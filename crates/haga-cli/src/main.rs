@@ -35,6 +35,12 @@ enum Command {
     Plot(cmd::plot::Args),
     /// Render silhouettes of a mocap sequence with the independent test renderer.
     Render(cmd::render::Args),
+    /// Estimate the pose in one silhouette image (HAGA or a baseline optimizer).
+    Estimate(cmd::estimate::Args),
+    /// Track joint angles through a folder of silhouette images.
+    Track(cmd::track::Args),
+    /// Compare an estimated motion with mocap ground truth (Eqs. 9–11, MPJPE, plots).
+    Eval(cmd::eval::Args),
     /// Print speed figures of the hot paths.
     Bench(cmd::bench::Args),
 }
@@ -57,6 +63,9 @@ fn main() -> ExitCode {
         Command::Learn(a) => cmd::learn::run(&ctx, a),
         Command::Plot(a) => cmd::plot::run(&ctx, a),
         Command::Render(a) => cmd::render::run(&ctx, a),
+        Command::Estimate(a) => cmd::estimate::run(&ctx, a),
+        Command::Track(a) => cmd::track::run(&ctx, a),
+        Command::Eval(a) => cmd::eval::run(&ctx, a),
         Command::Bench(a) => cmd::bench::run(&ctx, a),
     };
     match result {

@@ -21,6 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut tp = TrackParams::default();
     let mut sp = SequenceParams::default();
     let mut seed = 1u64;
+    let mut oracle = false;
     for kv in args.iter().skip(2) {
         let (k, v) = kv.split_once('=').ok_or("key=value")?;
         let x: f64 = v.parse()?;
@@ -28,13 +29,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "lambda" => tp.lambda = x as usize,
             "mu" => tp.mu = x as usize,
             "gens" => tp.generations = x as usize,
+            "iters" => tp.iterations = x as usize,
+            "shrink" => tp.shrink = x,
+            "wide" => tp.wide_fraction = x,
+            "prior" => tp.prior_weight = x,
+            "mprior" => tp.motion_prior = x,
+            "scan" => tp.scan_every = x as usize,
+            "widef" => tp.wide_factor = x,
             "step" => tp.coord_step = x,
             "gstep" => tp.global_step_deg = [x / 2.0, x, x / 2.0],
             "momentum" => tp.momentum = x,
             "budget" => tp.init.budget = x as usize,
+            "restarts" => tp.init.restarts = x as usize,
             "noise" => sp.noise = x as u8,
             "yaw" => sp.view.yaw_deg = x,
             "seed" => seed = x as u64,
+            "oracle" => oracle = x > 0.0,
             "flip" => tp.flip_margin = x,
             "reinit" => tp.reinit_factor = x,
             _ => return Err(format!("unknown key {k}").into()),
@@ -58,6 +68,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let t = std::time::Instant::now();
         let obs = Observation::from_mask(mask, &ObserveParams::default())?;
         obs_ms += t.elapsed().as_secs_f64() * 1e3;
+        if oracle {
+            let t = &seq.truth_camera[est.len()];
+            let h = haga::optim::pose::heading_of_root(t.root_rotation);
+            tracker.set_state(h, &sub.project(&t.joints));
+        }
         let r = tracker.step(&obs, &mut rng)?;
         track_ms += r.millis;
         evals += r.estimate.evaluations;
@@ -74,7 +89,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let th = haga::optim::pose::heading_of_root(t.root_rotation);
             print!("truth cost {tc:6.2} (full {tf:6.2}) ");
             println!(
-                "{k:3} cost {:6.2} evals {:4} yaw {:7.1} (true {:7.1}) pitch {:5.1} ({:5.1}) roll {:5.1} ({:5.1}) D {:5.2} reinit {} flip {}",
+                "{k:3} cost {:6.2} evals {:4} yaw {:7.1} (true {:7.1}) pitch {:5.1} ({:5.1}) roll {:5.1} ({:5.1}) D {:5.2} M {:5.2} reinit {} flip {}",
                 r.estimate.cost,
                 r.estimate.evaluations,
                 r.estimate.heading[0],
@@ -84,6 +99,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 r.estimate.heading[2],
                 th[2],
                 haga::metrics::joint_error_deg(&r.estimate.joints, &t.joints),
+                ({
+                    let mut m = vec![0.0; t.joints.len()];
+                    haga::mocap::Mirror::new(&skel)?.mirror_joints_into(&r.estimate.joints, &mut m);
+                    haga::metrics::joint_error_deg(&m, &t.joints)
+                }),
                 r.reinit,
                 r.flipped
             );

@@ -100,6 +100,8 @@ pub struct EstimateParams {
     pub margin: f64,
     /// AGA parameters (for AGA and HAGA; default the paper's `S_t = 3, N_t = 3, E_t = 5`).
     pub aga: AgaParams,
+    /// Independent runs sharing the budget; the lowest cost wins (1: a single run).
+    pub restarts: usize,
 }
 
 impl Default for EstimateParams {
@@ -112,6 +114,7 @@ impl Default for EstimateParams {
             roll_deg: 30.0,
             margin: 0.1,
             aga: AgaParams::default(),
+            restarts: 1,
         }
     }
 }
@@ -123,8 +126,8 @@ pub enum EstimateError {
     /// An optimizer rejected its parameters.
     #[error(transparent)]
     Optim(#[from] OptimError),
-    /// The budget is zero.
-    #[error("the evaluation budget must be at least 1")]
+    /// The budget is smaller than the number of runs.
+    #[error("the evaluation budget must be at least the number of restarts (and ≥ 1)")]
     NoBudget,
     /// The skeleton cannot be mirrored (for the depth twin).
     #[error(transparent)]
@@ -239,21 +242,35 @@ pub fn estimate_observed<R: Rng + ?Sized>(
     rng: &mut R,
     observer: &mut dyn Observer,
 ) -> Result<Estimate, EstimateError> {
-    if params.budget == 0 {
+    let runs = params.restarts.max(1);
+    if params.budget < runs {
         return Err(EstimateError::NoBudget);
     }
     let space = pose_space(subspace, params);
     let fitness = Fitness::new(subspace, observation, params.fitness);
-    let mut problem = Problem::new(PoseCost::new(&fitness, space.clone()), params.budget);
-    let r = run_optimizer(
-        params.optimizer,
-        subspace,
-        &space,
-        params.aga,
-        &mut problem,
-        rng,
-        observer,
-    )?;
+    let mut best: Option<OptimResult> = None;
+    let mut evaluations = 0;
+    for run in 0..runs {
+        let share = params.budget / runs + usize::from(run < params.budget % runs);
+        let mut problem = Problem::new(PoseCost::new(&fitness, space.clone()), share);
+        let r = run_optimizer(
+            params.optimizer,
+            subspace,
+            &space,
+            params.aga,
+            &mut problem,
+            rng,
+            observer,
+        )?;
+        evaluations += r.evaluations;
+        if best.as_ref().is_none_or(|b| r.cost < b.cost) {
+            best = Some(r);
+        }
+    }
+    let Some(mut r) = best else {
+        return Err(EstimateError::NoBudget);
+    };
+    r.evaluations = evaluations;
     let mut coords = vec![0.0; subspace.dim()];
     let heading = space.decode_heading(&r.genes, &mut coords);
     Ok(Estimate {

@@ -9,12 +9,14 @@
 //! for the global angles, `global_step_deg` per 1/30 s, rescaled likewise. The leading
 //! components, which dominate the topology (footnote 2), therefore get the longest axes.
 //!
-//! **One frame** (steps 2–6): `λ` standard-normal vectors `z_i` are mapped to candidates
+//! **One iteration** (steps 2–6): `λ` standard-normal vectors `z_i` are mapped to candidates
 //! `x_t + C·z_i` (step 3) and evolved for `generations` generations with Table 2's operators
 //! (step 4: generation `g` applies operator `g mod 5` to every `z_i`; mutations draw fresh
 //! N(0, 1) genes; an offspring replaces its parent when it is not worse). The `μ` best
 //! vectors seen give the progress vector `⟨z⟩` (Eq. 13) and the next state
-//! `x_t + C·⟨z⟩` (Eq. 14).
+//! `x_t + C·⟨z⟩` (Eq. 14). A frame runs `iterations` of these, each centred on the last
+//! one's result with `C` scaled by `shrink` (the paper runs one; more iterations with a
+//! shrinking `C` let a frame correct larger errors without widening the search).
 //!
 //! Beyond the paper (all parameters):
 //! * **Prediction**: the search is centred on `x_t + momentum·(x_t − x_{t−1})` (0 gives the
@@ -47,8 +49,28 @@ pub struct TrackParams {
     pub mu: usize,
     /// `λ`: candidates per generation.
     pub lambda: usize,
-    /// Generations of AGA evolution per frame (0: the plain (μ/μ, λ)-ES).
+    /// Generations of AGA evolution per iteration (0: the plain (μ/μ, λ)-ES).
     pub generations: usize,
+    /// ES iterations per frame, each re-centred on the previous one's result.
+    pub iterations: usize,
+    /// Step-matrix factor from one iteration to the next.
+    pub shrink: f64,
+    /// Fraction of candidates drawn with a `wide_factor` times longer step (heavy tails, to
+    /// escape a basin the track has drifted into).
+    pub wide_fraction: f64,
+    /// Step factor of the wide candidates.
+    pub wide_factor: f64,
+    /// Prediction of the coordinates from the training motion: the change from the nearest
+    /// training frame to the one a sequence frame later, times this factor (0: none; then
+    /// `momentum` applies to the coordinates too).
+    pub motion_prior: f64,
+    /// Each frame, also score every `scan_every`-th training pose at the predicted heading and
+    /// search around the best of those and the prediction (0: off, the paper).
+    pub scan_every: usize,
+    /// Weight of the temporal prior: candidates pay `prior_weight ×` their mean squared
+    /// distance to the prediction in step units (0: none, the paper; its search region is
+    /// the only prior there).
+    pub prior_weight: f64,
     /// Scale of the coordinates' step lengths (× their RMS per-frame change).
     pub coord_step: f64,
     /// Step lengths of yaw, pitch and roll in degrees per 1/30 s.
@@ -73,12 +95,20 @@ impl Default for TrackParams {
             mu: 4,
             lambda: 12,
             generations: 6,
+            iterations: 1,
+            shrink: 0.6,
+            wide_fraction: 0.0,
+            wide_factor: 3.0,
+            prior_weight: 0.0,
+            motion_prior: 1.0,
+            scan_every: 8,
             coord_step: 1.0,
             global_step_deg: [3.0, 1.5, 1.5],
             frame_rate: 30.0,
             momentum: 0.5,
             init: EstimateParams {
-                budget: 2000,
+                budget: 6000,
+                restarts: 4,
                 ..EstimateParams::default()
             },
             reinit_factor: 2.0,
@@ -89,6 +119,21 @@ impl Default for TrackParams {
 }
 
 impl TrackParams {
+    /// The paper's tracker (§5.1): one (μ/μ, λ) iteration with AGA evolution around the
+    /// previous state, no prediction, no training-pose scan, no re-initialisation and no flip
+    /// handling. Initialised by HAGA like the default.
+    pub fn paper() -> Self {
+        Self {
+            momentum: 0.0,
+            motion_prior: 0.0,
+            scan_every: 0,
+            iterations: 1,
+            reinit_factor: f64::INFINITY,
+            flip_margin: f64::INFINITY,
+            ..Self::default()
+        }
+    }
+
     /// Checks the parameters.
     pub fn check(&self) -> Result<(), OptimError> {
         let bad = |m: &str| Err(OptimError::InvalidParameter(m.to_string()));
@@ -105,6 +150,9 @@ impl TrackParams {
         }
         if !(self.frame_rate > 0.0 && self.frame_rate.is_finite()) {
             return bad("the frame rate must be positive");
+        }
+        if self.iterations == 0 || !(self.shrink > 0.0 && self.shrink <= 1.0) {
+            return bad("tracking needs ≥ 1 iteration and 0 < shrink ≤ 1");
         }
         if !(0.0..=1.0).contains(&self.momentum) {
             return bad("momentum must be in [0, 1]");
@@ -141,6 +189,7 @@ pub struct Tracker<'a> {
     previous: Option<Vec<f64>>,
     recent: Vec<f64>,
     pool: std::cell::RefCell<Vec<FitnessBuffers>>,
+    frames_ahead: usize,
 }
 
 /// Root-mean-square frame-to-frame change of each coordinate over consecutive training
@@ -213,7 +262,19 @@ impl<'a> Tracker<'a> {
             previous: None,
             recent: Vec::new(),
             pool: std::cell::RefCell::new(Vec::new()),
+            frames_ahead: (ratio.round() as usize).max(1),
         })
+    }
+
+    /// Sets the state (e.g. a manual initialisation): heading `[yaw, pitch, roll]` and
+    /// subspace coordinates; the velocity is forgotten.
+    pub fn set_state(&mut self, heading: [f64; 3], coords: &[f64]) {
+        let mut x = heading.to_vec();
+        x.extend_from_slice(coords);
+        x.resize(3 + self.subspace.dim(), 0.0);
+        self.clamp(&mut x);
+        self.state = Some(x);
+        self.previous = None;
     }
 
     /// The diagonal of the step matrix `C`.
@@ -283,6 +344,72 @@ impl<'a> Tracker<'a> {
         out
     }
 
+    /// The training motion's change of the coordinates over one sequence frame, from the
+    /// training frame nearest to `coords` (distances in units of each coordinate's spread).
+    fn training_step(&self, coords: &[f64]) -> Option<Vec<f64>> {
+        let sub = self.subspace;
+        let r = self.frames_ahead;
+        let mut best: Option<(f64, usize)> = None;
+        for (i, c) in sub.coords.iter().enumerate() {
+            let j = i + r;
+            if j >= sub.coords.len()
+                || sub.frames[j].source != sub.frames[i].source
+                || sub.frames[j].frame != sub.frames[i].frame + r
+            {
+                continue;
+            }
+            let d: f64 = c
+                .iter()
+                .zip(coords)
+                .zip(&sub.coord_std)
+                .map(|((a, b), s)| ((a - b) / s.max(1e-9)).powi(2))
+                .sum();
+            if best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, i));
+            }
+        }
+        let (_, i) = best?;
+        Some(
+            sub.coords[i + r]
+                .iter()
+                .zip(&sub.coords[i])
+                .map(|(a, b)| a - b)
+                .collect(),
+        )
+    }
+
+    /// The temporal prior's penalty of a state: `prior_weight ×` the mean squared distance to
+    /// the prediction in units of the step matrix.
+    fn penalty(&self, x: &[f64], prior: &[f64]) -> f64 {
+        if self.params.prior_weight == 0.0 {
+            return 0.0;
+        }
+        let s: f64 = x
+            .iter()
+            .zip(prior)
+            .zip(&self.step)
+            .enumerate()
+            .map(|(k, ((a, b), st))| {
+                let mut d = a - b;
+                if k == 0 {
+                    d = (d + 180.0).rem_euclid(360.0) - 180.0;
+                }
+                let d = d / st.max(1e-9);
+                d * d
+            })
+            .sum();
+        self.params.prior_weight * s / x.len() as f64
+    }
+
+    /// Costs plus the temporal prior's penalty.
+    fn scored(&self, prior: &[f64], fitness: &Fitness, states: &[Vec<f64>]) -> Vec<f64> {
+        let mut c = self.costs(fitness, states);
+        for (c, x) in c.iter_mut().zip(states) {
+            *c += self.penalty(x, prior);
+        }
+        c
+    }
+
     /// Squared joint-space distance of two states' poses.
     fn joint_distance(&self, a: &[f64], b: &[f64]) -> f64 {
         let (ja, jb) = (
@@ -325,6 +452,101 @@ impl<'a> Tracker<'a> {
         }
     }
 
+    /// One (μ/μ, λ) iteration around `centre` (whose cost is `centre_cost`, ∞ if unknown)
+    /// with the step matrix scaled by `scale`: steps 2–6 of §5.1. Returns the new state, its
+    /// cost and the evaluations used.
+    fn es_iteration<R: Rng + ?Sized>(
+        &self,
+        fitness: &Fitness,
+        centre: &[f64],
+        centre_cost: f64,
+        scale: f64,
+        prior: &[f64],
+        rng: &mut R,
+    ) -> (Vec<f64>, f64, usize) {
+        let p = &self.params;
+        let n = centre.len();
+        let to_state = |z: &[f64]| {
+            let mut x: Vec<f64> = centre
+                .iter()
+                .zip(&self.step)
+                .zip(z)
+                .map(|((c, s), z)| c + scale * s * z)
+                .collect();
+            self.clamp(&mut x);
+            x
+        };
+        // Steps 2–3: λ standard-normal vectors; the centre itself is candidate 0 (evaluated
+        // only when its cost is unknown).
+        let mut zs: Vec<Vec<f64>> = (0..p.lambda)
+            .map(|i| {
+                if i == 0 {
+                    vec![0.0; n]
+                } else {
+                    let w = if rng.random::<f64>() < p.wide_fraction {
+                        p.wide_factor
+                    } else {
+                        1.0
+                    };
+                    (0..n).map(|_| w * normal(rng)).collect()
+                }
+            })
+            .collect();
+        let known = centre_cost.is_finite();
+        let mut costs = self.scored(prior, 
+            fitness,
+            &zs.iter()
+                .skip(usize::from(known))
+                .map(|z| to_state(z))
+                .collect::<Vec<_>>(),
+        );
+        if known {
+            costs.insert(0, centre_cost);
+        }
+        let mut evals = zs.len() - usize::from(known);
+        let mut seen: Vec<(f64, Vec<f64>)> =
+            costs.iter().copied().zip(zs.iter().cloned()).collect();
+        // Step 4: AGA evolution of the z vectors.
+        for g in 0..p.generations {
+            let children: Vec<Vec<f64>> = zs
+                .iter()
+                .map(|z| {
+                    let mut c = z.clone();
+                    evolve(g % 5, &mut c, rng);
+                    c
+                })
+                .collect();
+            let cc = self.scored(prior, 
+                fitness,
+                &children.iter().map(|z| to_state(z)).collect::<Vec<_>>(),
+            );
+            evals += children.len();
+            for (i, (child, c)) in children.into_iter().zip(cc).enumerate() {
+                seen.push((c, child.clone()));
+                if c <= costs[i] {
+                    costs[i] = c;
+                    zs[i] = child;
+                }
+            }
+        }
+        // Steps 5–6: the μ best vectors give the progress vector (Eqs. 13–14).
+        seen.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut progress = vec![0.0; n];
+        for (_, z) in seen.iter().take(p.mu) {
+            for (a, b) in progress.iter_mut().zip(z) {
+                *a += b / p.mu as f64;
+            }
+        }
+        let recombinant = to_state(&progress);
+        let rc = self.scored(prior, fitness, std::slice::from_ref(&recombinant))[0];
+        evals += 1;
+        if rc <= seen[0].0 {
+            (recombinant, rc, evals)
+        } else {
+            (to_state(&seen[0].1), seen[0].0, evals)
+        }
+    }
+
     /// Tracks one more frame.
     pub fn step<R: Rng + ?Sized>(
         &mut self,
@@ -346,78 +568,50 @@ impl<'a> Tracker<'a> {
                 if k == 0 {
                     d = (d + 180.0).rem_euclid(360.0) - 180.0;
                 }
-                *c += p.momentum * d;
+                if k < 3 || p.motion_prior == 0.0 {
+                    *c += p.momentum * d;
+                }
+            }
+        }
+        if p.motion_prior > 0.0
+            && let Some(delta) = self.training_step(&state[3..])
+        {
+            for (c, d) in centre[3..].iter_mut().zip(delta) {
+                *c += p.motion_prior * d;
             }
         }
         self.clamp(&mut centre);
-        let n = centre.len();
-        let to_state = |z: &[f64]| {
-            let mut x: Vec<f64> = centre
-                .iter()
-                .zip(&self.step)
-                .zip(z)
-                .map(|((c, s), z)| c + s * z)
-                .collect();
-            self.clamp(&mut x);
-            x
-        };
-        // Steps 2–3: λ standard-normal vectors; the centre itself is candidate 0.
-        let mut zs: Vec<Vec<f64>> = (0..p.lambda)
-            .map(|i| {
-                if i == 0 {
-                    vec![0.0; n]
-                } else {
-                    (0..n).map(|_| normal(rng)).collect()
-                }
-            })
-            .collect();
-        let mut costs = self.costs(
-            &fitness,
-            &zs.iter().map(|z| to_state(z)).collect::<Vec<_>>(),
-        );
-        let mut evals = zs.len();
-        let mut seen: Vec<(f64, Vec<f64>)> =
-            costs.iter().copied().zip(zs.iter().cloned()).collect();
-        // Step 4: AGA evolution of the z vectors.
-        for g in 0..p.generations {
-            let children: Vec<Vec<f64>> = zs
-                .iter()
-                .map(|z| {
-                    let mut c = z.clone();
-                    evolve(g % 5, &mut c, rng);
-                    c
-                })
-                .collect();
-            let cc = self.costs(
-                &fitness,
-                &children.iter().map(|z| to_state(z)).collect::<Vec<_>>(),
-            );
-            evals += children.len();
-            for (i, (child, c)) in children.into_iter().zip(cc).enumerate() {
-                seen.push((c, child.clone()));
-                if c <= costs[i] {
-                    costs[i] = c;
-                    zs[i] = child;
-                }
+        let prior = centre.clone();
+        let (mut cost, mut evals) = (f64::INFINITY, 0);
+        if p.scan_every > 0 {
+            // Training poses at the predicted heading, to recover from a drifted track.
+            let mut states = vec![centre.clone()];
+            for c in self.subspace.coords.iter().step_by(p.scan_every) {
+                let mut x = centre[..3].to_vec();
+                x.extend_from_slice(c);
+                states.push(x);
             }
+            let c = self.costs(&fitness, &states);
+            evals += states.len();
+            let (i, best) = c
+                .iter()
+                .enumerate()
+                .min_by(|a, b| a.1.total_cmp(b.1))
+                .map_or((0, f64::INFINITY), |(i, c)| (i, *c));
+            centre = states.swap_remove(i);
+            cost = best + self.penalty(&centre, &prior);
         }
-        // Steps 5–6: the μ best vectors give the progress vector (Eqs. 13–14).
-        seen.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut progress = vec![0.0; n];
-        for (_, z) in seen.iter().take(p.mu) {
-            for (a, b) in progress.iter_mut().zip(z) {
-                *a += b / p.mu as f64;
-            }
+        let mut x = centre;
+        let mut scale = 1.0;
+        for _ in 0..p.iterations {
+            let (nx, nc, ne) = self.es_iteration(&fitness, &x, cost, scale, &prior, rng);
+            x = nx;
+            cost = nc;
+            evals += ne;
+            scale *= p.shrink;
         }
-        let recombinant = to_state(&progress);
-        let best = to_state(&seen[0].1);
-        let rc = self.costs(&fitness, std::slice::from_ref(&recombinant))[0];
-        evals += 1;
-        let (mut x, mut cost) = if rc <= seen[0].0 {
-            (recombinant, rc)
-        } else {
-            (best, seen[0].0)
-        };
+        // The frame's cost is the fitness's alone.
+        cost -= self.penalty(&x, &prior);
         // Lost track?
         let mut reinit = false;
         if self.recent.len() >= 3 && p.reinit_factor.is_finite() {

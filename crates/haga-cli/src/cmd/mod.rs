@@ -1,11 +1,14 @@
 //! Subcommands and what they share: data lookup and file loading with context.
 
 pub mod bench;
+pub mod estimate;
+pub mod eval;
 pub mod export_bvh;
 pub mod info;
 pub mod learn;
 pub mod plot;
 pub mod render;
+pub mod track;
 
 use anyhow::{Context as _, Result};
 use haga::mocap::{Motion, Skeleton};

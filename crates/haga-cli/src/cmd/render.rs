@@ -4,10 +4,8 @@ use super::{Context, write_output};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result, bail};
 use haga::mocap::Motion;
-use haga::render::SilhouetteRenderer;
-use haga::render::silhouette::{ViewParams, add_noise, sequence_camera, staged_pose};
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
+use haga::render::silhouette::{ViewParams, average_heading};
+use haga::synthetic::{SequenceParams, render_sequence};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -20,7 +18,8 @@ pub struct Args {
     /// Motion to render (AMC).
     #[arg(long, value_name = "FILE")]
     amc: PathBuf,
-    /// Output folder: frame_00001.png …, truth.amc, render.json.
+    /// Output folder: frame_00001.png …, truth.amc (world frame), truth_camera.amc (root
+    /// rotation in the camera frame, translation 0: comparable with estimates), render.json.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
     /// Render every N-th frame (4 turns CMU's 120 Hz into 30 Hz).
@@ -76,11 +75,6 @@ pub fn parse_size(s: &str) -> Result<(u32, u32)> {
     Ok((w, h))
 }
 
-/// A seed for frame `i` derived from the command's seed (frames are independent).
-pub fn frame_seed(seed: u64, i: usize) -> u64 {
-    seed ^ (i as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-}
-
 /// Runs `haga render`.
 pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     if args.every == 0 {
@@ -101,8 +95,6 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             motion.len()
         );
     }
-    let indices: Vec<usize> = range.step_by(args.every).collect();
-    let poses: Vec<_> = indices.iter().map(|&i| motion.frames[i].clone()).collect();
     let view = ViewParams {
         yaw_deg: args.view_yaw,
         pitch_deg: args.view_pitch,
@@ -111,35 +103,44 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         focal_px: args.focal,
         follow: !args.fixed_camera,
     };
-    let (camera, heading) = sequence_camera(&skel, &poses, &view)?;
-    let renderer = SilhouetteRenderer::new(&skel);
+    let seq = render_sequence(
+        &skel,
+        &motion,
+        &SequenceParams {
+            frames: Some(range),
+            every: args.every,
+            view: view.clone(),
+            noise: args.noise,
+            seed: args.seed,
+        },
+    )?;
+    let camera = &seq.camera;
+    let heading = average_heading(&skel, &seq.truth);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let bar = crate::progress::bar(poses.len() as u64, "rendering");
-    for (k, pose) in poses.iter().enumerate() {
-        let mask = renderer.render(&staged_pose(pose, view.follow), &camera)?;
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(frame_seed(args.seed, k));
-        let mask = add_noise(&mask, args.noise, &mut rng);
+    let bar = crate::progress::bar(seq.masks.len() as u64, "writing");
+    for (k, mask) in seq.masks.iter().enumerate() {
         let path = args.out.join(format!("frame_{:05}.png", k + 1));
-        write_output(&path, &crate::images::png_bytes(&mask)?)?;
+        write_output(&path, &crate::images::png_bytes(mask)?)?;
         bar.inc(1);
     }
     bar.finish_and_clear();
-    let truth = Motion {
-        frames: poses.clone(),
-        frame_rate: motion.frame_rate / args.every as f64,
-    };
-    write_output(
-        &args.out.join("truth.amc"),
-        truth.to_amc_string(&skel)?.as_bytes(),
-    )?;
+    for (name, frames) in [("truth.amc", &seq.truth), ("truth_camera.amc", &seq.truth_camera)] {
+        let m = Motion {
+            frames: frames.clone(),
+            frame_rate: seq.frame_rate,
+        };
+        write_output(&args.out.join(name), m.to_amc_string(&skel)?.as_bytes())?;
+    }
+    let indices = &seq.source_frames;
+    let poses = &seq.truth;
     let info = json!({
         "asf": asf_path.display().to_string(),
         "amc": amc_path.display().to_string(),
         "frames": poses.len(),
         "source_frames": indices.iter().map(|i| i + 1).collect::<Vec<_>>(),
         "every": args.every,
-        "frame_rate_hz": truth.frame_rate,
+        "frame_rate_hz": seq.frame_rate,
         "noise": args.noise,
         "seed": args.seed,
         "renderer": "haga independent test renderer (ellipsoids, perspective)",

@@ -79,3 +79,23 @@ pub fn draw_overlay(
         draw_filled_circle_mut(img, (q.0 as i32, q.1 as i32), 1, Rgb([255, 80, 0]));
     }
 }
+
+/// An overlay of a pose's model outline and skeleton on a mask: the model is mapped onto the
+/// image by the similarity that matches its outline to `edge` (the observed boundary points,
+/// in pixels), the normalisation the shape contexts use, so no camera is needed.
+pub fn pose_overlay(
+    model: &crate::render::OutlineModel,
+    pose: &crate::mocap::Pose,
+    mask: &GrayImage,
+    edge: &[[f64; 2]],
+    buffers: &mut crate::render::OutlineBuffers,
+) -> Result<RgbImage, crate::render::RenderError> {
+    model.outline(pose, buffers)?;
+    let mut model_pts = Vec::new();
+    crate::render::outline::resample_segments(&buffers.segments, 1000, &mut model_pts);
+    let mut img = mask_background(mask);
+    if let Some(t) = Similarity::fit(&model_pts, edge) {
+        draw_overlay(&mut img, &buffers.bones_2d, &buffers.segments, t);
+    }
+    Ok(img)
+}

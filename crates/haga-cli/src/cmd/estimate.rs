@@ -1,0 +1,151 @@
+//! `haga estimate`: the pose in one silhouette image (paper §4).
+
+use super::{Context, write_output};
+use crate::{Outcome, outln};
+use anyhow::{Context as _, Result};
+use haga::estimate::{EstimateParams, OptimizerKind, estimate_observed};
+use haga::mocap::Motion;
+use haga::optim::Trace;
+use haga::render::overlay::pose_overlay;
+use haga::render::{OutlineBuffers, OutlineModel};
+use haga::shape::{Observation, ObserveParams};
+use haga::subspace::MotionSubspace;
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `haga estimate`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The silhouette (PNG or JPEG, grey or colour; foreground brighter than --threshold).
+    #[arg(value_name = "IMAGE")]
+    image: PathBuf,
+    /// The model file written by `haga learn`.
+    #[arg(long, value_name = "FILE")]
+    model: PathBuf,
+    /// The one-frame AMC file to write (all DOFs of the model's skeleton, root translation 0,
+    /// root rotation in the camera frame).
+    #[arg(long, value_name = "FILE")]
+    out: PathBuf,
+    /// Optimizer: haga (the paper's), aga, cmaes, apf or random.
+    #[arg(long, default_value = "haga")]
+    optimizer: OptimizerKind,
+    /// Evaluations of the fitness.
+    #[arg(long, default_value_t = 1500)]
+    budget: usize,
+    /// Independent runs sharing the budget (the best one wins).
+    #[arg(long, default_value_t = 1)]
+    restarts: usize,
+    /// Seed of the search.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Foreground threshold (0–255).
+    #[arg(long, default_value_t = 127)]
+    threshold: u8,
+    /// Also write an overlay of the estimated outline and skeleton (PNG).
+    #[arg(long, value_name = "FILE")]
+    overlay: Option<PathBuf>,
+    /// Print the result as JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Loads a model file with its path in the error.
+pub fn load_model(path: &Path) -> Result<MotionSubspace> {
+    MotionSubspace::load(path).with_context(|| format!("reading the model {}", path.display()))
+}
+
+/// Reads a silhouette image.
+pub fn observe(path: &Path, threshold: u8) -> Result<Observation> {
+    Observation::from_file(
+        path,
+        &ObserveParams {
+            threshold,
+            ..ObserveParams::default()
+        },
+    )
+    .with_context(|| format!("reading the silhouette {}", path.display()))
+}
+
+/// Runs `haga estimate`.
+pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
+    let model = load_model(&ctx.file(&args.model)?)?;
+    let image = ctx.file(&args.image)?;
+    let obs = observe(&image, args.threshold)?;
+    let params = EstimateParams {
+        optimizer: args.optimizer,
+        budget: args.budget,
+        restarts: args.restarts,
+        ..EstimateParams::default()
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(args.seed);
+    let mut trace = Trace::default();
+    let t = std::time::Instant::now();
+    let e = estimate_observed(&model, &obs, &params, &mut rng, &mut trace)?;
+    let ms = t.elapsed().as_secs_f64() * 1e3;
+    let pose = e.pose();
+    let motion = Motion {
+        frames: vec![pose.clone()],
+        frame_rate: 30.0,
+    };
+    write_output(&args.out, motion.to_amc_string(&model.skeleton)?.as_bytes())?;
+    if let Some(path) = &args.overlay {
+        let outline = OutlineModel::new(&model.skeleton, params.fitness.outline);
+        let img = pose_overlay(
+            &outline,
+            &pose,
+            &obs.mask,
+            &obs.points,
+            &mut OutlineBuffers::default(),
+        )?;
+        write_output(path, &crate::images::png_bytes(&img)?)?;
+    }
+    let mut text = String::new();
+    if args.json {
+        let v = json!({
+            "image": image.display().to_string(),
+            "optimizer": args.optimizer.name(),
+            "cost": e.cost,
+            "evaluations": e.evaluations,
+            "milliseconds": ms,
+            "root_rotation_deg": e.global,
+            "heading_deg": {"yaw": e.heading[0], "pitch": e.heading[1], "roll": e.heading[2]},
+            "subspace_coordinates": e.coords,
+            "rounds": trace.rounds.len(),
+            "out": args.out.display().to_string(),
+        });
+        outln!(text, "{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        outln!(
+            text,
+            "{}: {} found cost {:.4} in {} evaluations, {:.1} ms",
+            image.display(),
+            args.optimizer.name(),
+            e.cost,
+            e.evaluations,
+            ms
+        );
+        outln!(
+            text,
+            "global rotation: yaw {:.1}°, pitch {:.1}°, roll {:.1}° (AMC root rx ry rz {:.2} {:.2} {:.2}, camera frame)",
+            e.heading[0],
+            e.heading[1],
+            e.heading[2],
+            e.global[0],
+            e.global[1],
+            e.global[2]
+        );
+        outln!(
+            text,
+            "wrote {} ({} DOFs)",
+            args.out.display(),
+            model.skeleton.dofs_per_frame()
+        );
+        if let Some(p) = &args.overlay {
+            outln!(text, "wrote {}", p.display());
+        }
+    }
+    super::print_stdout(&text)?;
+    Ok(Outcome::Ok)
+}

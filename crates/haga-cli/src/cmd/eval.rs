@@ -1,0 +1,278 @@
+//! `haga eval`: an estimate against mocap ground truth (paper Eqs. 9–11, Figs. 12 and 15).
+
+use super::Context;
+use crate::plot::{Figure, pe, png_and_svg};
+use crate::{Outcome, outln};
+use anyhow::{Context as _, Result};
+use haga::metrics::{Report, evaluate, reference_errors};
+use haga::mocap::{Motion, Skeleton};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `haga eval`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The truth's skeleton (ASF); both motions are read with it.
+    #[arg(long, value_name = "FILE")]
+    asf: PathBuf,
+    /// Ground truth (AMC). For the global-rotation error and MPJPE use the camera-frame
+    /// truth `truth_camera.amc` that `haga render` writes; joint-angle errors are the same
+    /// with either.
+    #[arg(long, value_name = "FILE")]
+    truth: PathBuf,
+    /// The estimate (AMC), e.g. track.amc.
+    #[arg(long, value_name = "FILE")]
+    estimate: PathBuf,
+    /// Also report the subspace floor and mean-pose rows of this model.
+    #[arg(long, value_name = "FILE")]
+    model: Option<PathBuf>,
+    /// Write the figures as JSON to this file.
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// Write per-joint (Fig. 12) and per-frame (Fig. 15) error plots into this folder.
+    #[arg(long, value_name = "DIR")]
+    plots: Option<PathBuf>,
+}
+
+/// The report as JSON with the reference rows.
+pub fn report_json(r: &Report, refs: Option<(f64, f64)>) -> serde_json::Value {
+    let mut v = json!({
+        "frames": r.frames,
+        "mu_seq_deg": r.mu_seq_deg,
+        "sigma_seq_deg": r.sigma_seq_deg,
+        "mu_seq_lr_deg": r.mu_seq_lr_deg,
+        "sigma_seq_lr_deg": r.sigma_seq_lr_deg,
+        "mu_seq_mirrored_deg": r.mu_seq_mirrored_deg,
+        "lr_mirrored": r.lr_mirrored,
+        "global_rotation_deg": r.global_rotation_deg,
+        "mpjpe_mm": r.mpjpe_mm,
+        "per_frame_deg": r.per_frame_deg,
+        "per_bone_deg": r.per_bone_deg.iter().map(|(b, e)| json!({"bone": b, "deg": e})).collect::<Vec<_>>(),
+    });
+    if let (Some((floor, mean)), Some(o)) = (refs, v.as_object_mut()) {
+        o.insert("floor_deg".into(), json!(floor));
+        o.insert("mean_pose_deg".into(), json!(mean));
+    }
+    v
+}
+
+/// Fig. 12: mean error per joint.
+struct PerJoint<'a>(&'a Report);
+
+impl Figure for PerJoint<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let r = self.0;
+        root.fill(&WHITE).map_err(pe)?;
+        let top = r
+            .per_bone_deg
+            .iter()
+            .map(|b| b.1)
+            .fold(1.0f64, f64::max)
+            * 1.1;
+        let n = r.per_bone_deg.len();
+        let mut chart = ChartBuilder::on(root)
+            .caption(
+                format!(
+                    "Mean absolute error per joint ({} frames, {})",
+                    r.frames,
+                    if r.lr_mirrored {
+                        "left–right mirrored estimate"
+                    } else {
+                        "raw estimate"
+                    }
+                ),
+                ("sans-serif", 22),
+            )
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(110)
+            .build_cartesian_2d(0.0..top, (0..n).into_segmented())
+            .map_err(pe)?;
+        let names: Vec<String> = r.per_bone_deg.iter().map(|b| b.0.clone()).collect();
+        chart
+            .configure_mesh()
+            .y_labels(n)
+            .y_label_formatter(&|v| match v {
+                SegmentValue::CenterOf(i) => names.get(*i).cloned().unwrap_or_default(),
+                _ => String::new(),
+            })
+            .label_style(("sans-serif", 13))
+            .x_desc("mean absolute error (degrees)")
+            .disable_y_mesh()
+            .draw()
+            .map_err(pe)?;
+        chart
+            .draw_series(r.per_bone_deg.iter().enumerate().map(|(i, (_, e))| {
+                Rectangle::new(
+                    [(0.0, SegmentValue::Exact(i)), (*e, SegmentValue::Exact(i + 1))],
+                    BLUE.mix(0.6).filled(),
+                )
+            }))
+            .map_err(pe)?;
+        Ok(())
+    }
+}
+
+/// Fig. 15: mean error per frame.
+struct PerFrame<'a>(&'a Report, Option<(f64, f64)>);
+
+impl Figure for PerFrame<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let (r, refs) = (self.0, self.1);
+        root.fill(&WHITE).map_err(pe)?;
+        let top = r
+            .per_frame_deg
+            .iter()
+            .chain(&r.per_frame_lr_deg)
+            .copied()
+            .chain(refs.map(|x| x.1))
+            .fold(1.0f64, f64::max)
+            * 1.1;
+        let mut chart = ChartBuilder::on(root)
+            .caption(
+                format!(
+                    "Mean joint-angle error per frame: μ_seq {:.2}° raw, {:.2}° left–right resolved",
+                    r.mu_seq_deg, r.mu_seq_lr_deg
+                ),
+                ("sans-serif", 22),
+            )
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(55)
+            .build_cartesian_2d(1..r.frames.max(2), 0.0..top)
+            .map_err(pe)?;
+        chart
+            .configure_mesh()
+            .x_desc("frame")
+            .y_desc("D (degrees, Eq. 9)")
+            .draw()
+            .map_err(pe)?;
+        chart
+            .draw_series(LineSeries::new(
+                r.per_frame_deg.iter().enumerate().map(|(i, e)| (i + 1, *e)),
+                RED.stroke_width(2),
+            ))
+            .map_err(pe)?
+            .label("raw")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
+        chart
+            .draw_series(LineSeries::new(
+                r.per_frame_lr_deg
+                    .iter()
+                    .enumerate()
+                    .map(|(i, e)| (i + 1, *e)),
+                BLUE.stroke_width(2),
+            ))
+            .map_err(pe)?
+            .label("left–right resolved")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
+        if let Some((floor, mean)) = refs {
+            for (v, c, l) in [(floor, GREEN, "subspace floor"), (mean, BLACK, "mean pose")] {
+                chart
+                    .draw_series(LineSeries::new(
+                        [(1, v), (r.frames.max(2), v)],
+                        c.stroke_width(1),
+                    ))
+                    .map_err(pe)?
+                    .label(l)
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c));
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(pe)?;
+        Ok(())
+    }
+}
+
+/// Writes Figs. 12 and 15 into `dir`; returns the files.
+pub fn write_plots(dir: &Path, r: &Report, refs: Option<(f64, f64)>) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let mut files = png_and_svg(&dir.join("per_joint_error"), (900, 800), &PerJoint(r))?;
+    files.extend(png_and_svg(
+        &dir.join("per_frame_error"),
+        (1200, 500),
+        &PerFrame(r, refs),
+    )?);
+    Ok(files)
+}
+
+/// The report as text lines.
+pub fn report_text(r: &Report, refs: Option<(f64, f64)>) -> String {
+    let mut t = String::new();
+    outln!(
+        t,
+        "{} frames: μ_seq {:.2}° (σ_seq {:.2}°) raw, {:.2}° (σ {:.2}°) left–right resolved{}",
+        r.frames,
+        r.mu_seq_deg,
+        r.sigma_seq_deg,
+        r.mu_seq_lr_deg,
+        r.sigma_seq_lr_deg,
+        if r.lr_mirrored {
+            " (mirrored estimate)"
+        } else {
+            ""
+        }
+    );
+    outln!(
+        t,
+        "global rotation error {:.1}°, MPJPE {:.0} mm",
+        r.global_rotation_deg,
+        r.mpjpe_mm
+    );
+    if let Some((floor, mean)) = refs {
+        outln!(
+            t,
+            "reference rows: subspace floor {floor:.2}°, mean pose {mean:.2}°"
+        );
+    }
+    t
+}
+
+fn load_motion(path: &Path, skel: &Skeleton) -> Result<Motion> {
+    Motion::from_amc_file(path, skel).with_context(|| format!("reading {}", path.display()))
+}
+
+/// Runs `haga eval`.
+pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
+    let (_, skel) = ctx.skeleton(&args.asf)?;
+    let truth = load_motion(&ctx.file(&args.truth)?, &skel)?;
+    let est = load_motion(&ctx.file(&args.estimate)?, &skel)?;
+    let r = evaluate(&skel, &truth.frames, &est.frames).context("comparing the motions")?;
+    let refs = match &args.model {
+        Some(m) => {
+            let model = super::estimate::load_model(&ctx.file(m)?)?;
+            if model.dofs() != skel.joint_dof_count() {
+                anyhow::bail!(
+                    "{}: the model has {} joint DOFs, the skeleton {}",
+                    m.display(),
+                    model.dofs(),
+                    skel.joint_dof_count()
+                );
+            }
+            Some(reference_errors(&model, &truth.frames))
+        }
+        None => None,
+    };
+    let mut text = report_text(&r, refs);
+    if let Some(p) = &args.json {
+        super::write_output(
+            p,
+            format!("{}\n", serde_json::to_string_pretty(&report_json(&r, refs))?).as_bytes(),
+        )?;
+        outln!(text, "wrote {}", p.display());
+    }
+    if let Some(dir) = &args.plots {
+        for f in write_plots(dir, &r, refs)? {
+            outln!(text, "wrote {}", f.display());
+        }
+    }
+    super::print_stdout(&text)?;
+    Ok(Outcome::Ok)
+}

@@ -1,0 +1,337 @@
+//! `haga track`: joint angles through a folder of silhouette images (paper §5).
+
+use super::estimate::{load_model, observe};
+use super::{Context, write_output};
+use crate::{Outcome, outln};
+use anyhow::{Context as _, Result, bail};
+use haga::mocap::Motion;
+use haga::mocap::bvh::{BvhOptions, to_bvh_string};
+use haga::render::overlay::pose_overlay;
+use haga::render::{OutlineBuffers, OutlineModel};
+use haga::subspace::MotionSubspace;
+use haga::track::{FrameResult, TrackParams, Tracker};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `haga track`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The model file written by `haga learn`.
+    #[arg(long, value_name = "FILE")]
+    model: PathBuf,
+    /// Folder of silhouette images (PNG/JPEG, taken in file-name order), e.g. from
+    /// `haga render`.
+    #[arg(long, value_name = "DIR")]
+    frames: PathBuf,
+    /// Output folder: track.amc, track.bvh, track.csv, summary.json, overlays/.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Seed of the search.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Frame rate of the images in Hz (default: frame_rate_hz of DIR/render.json, else 30).
+    #[arg(long)]
+    fps: Option<f64>,
+    /// Foreground threshold (0–255).
+    #[arg(long, default_value_t = 127)]
+    threshold: u8,
+    /// Skip the overlay images.
+    #[arg(long)]
+    no_overlays: bool,
+    /// Candidates per generation (λ).
+    #[arg(long)]
+    lambda: Option<usize>,
+    /// Vectors averaged into the progress vector (μ).
+    #[arg(long)]
+    mu: Option<usize>,
+    /// AGA generations per frame.
+    #[arg(long)]
+    generations: Option<usize>,
+    /// Evaluations of the HAGA initialisation (and re-initialisations).
+    #[arg(long)]
+    init_budget: Option<usize>,
+    /// The paper's tracker: no prediction from the training motion, no training-pose scan,
+    /// no momentum.
+    #[arg(long)]
+    paper: bool,
+}
+
+/// The image files of a folder, sorted by name.
+pub fn frame_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading the frame folder {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "png" | "jpg" | "jpeg"))
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        bail!("{}: no PNG or JPEG images", dir.display());
+    }
+    Ok(files)
+}
+
+/// The frame rate recorded by `haga render` in `DIR/render.json`, if any.
+fn recorded_rate(dir: &Path) -> Option<f64> {
+    let text = std::fs::read_to_string(dir.join("render.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v.get("frame_rate_hz")?.as_f64().filter(|r| *r > 0.0)
+}
+
+/// Tracker parameters from the defaults, `--paper` and explicit overrides.
+pub fn track_params(
+    paper: bool,
+    fps: f64,
+    lambda: Option<usize>,
+    mu: Option<usize>,
+    generations: Option<usize>,
+    init_budget: Option<usize>,
+) -> TrackParams {
+    let mut p = if paper {
+        TrackParams::paper()
+    } else {
+        TrackParams::default()
+    };
+    p.frame_rate = fps;
+    p.lambda = lambda.unwrap_or(p.lambda);
+    p.mu = mu.unwrap_or(p.mu);
+    p.generations = generations.unwrap_or(p.generations);
+    p.init.budget = init_budget.unwrap_or(p.init.budget);
+    p
+}
+
+/// One frame's CSV row.
+fn csv_row(frame: usize, r: &FrameResult) -> String {
+    let e = &r.estimate;
+    let coords: Vec<String> = e.coords.iter().map(|c| format!("{c:.6}")).collect();
+    format!(
+        "{},{:.6},{},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{}\n",
+        frame,
+        e.cost,
+        e.evaluations,
+        r.millis,
+        e.heading[0],
+        e.heading[1],
+        e.heading[2],
+        e.global[0],
+        e.global[1],
+        e.global[2],
+        coords.join(","),
+        u8::from(r.reinit),
+        u8::from(r.flipped)
+    )
+}
+
+/// What a tracked sequence produced.
+#[derive(Debug)]
+pub struct Tracked {
+    /// Per-frame results.
+    pub frames: Vec<FrameResult>,
+    /// Wall-clock seconds of the tracking (observations included).
+    pub seconds: f64,
+}
+
+impl Tracked {
+    /// The estimates as a motion.
+    pub fn motion(&self, frame_rate: f64) -> Motion {
+        Motion {
+            frames: self.frames.iter().map(|r| r.estimate.pose()).collect(),
+            frame_rate,
+        }
+    }
+
+    /// Frames per second, evaluations per frame, re-initialisations (after the first frame),
+    /// flips.
+    pub fn figures(&self) -> (f64, f64, usize, usize) {
+        let n = self.frames.len().max(1) as f64;
+        let evals: usize = self.frames.iter().map(|r| r.estimate.evaluations).sum();
+        let reinit = self.frames.iter().skip(1).filter(|r| r.reinit).count();
+        let flips = self.frames.iter().filter(|r| r.flipped).count();
+        (n / self.seconds.max(1e-9), evals as f64 / n, reinit, flips)
+    }
+}
+
+/// Tracks observations produced one by one by `next_observation`, with a progress bar.
+pub fn track_observations(
+    model: &MotionSubspace,
+    params: TrackParams,
+    seed: u64,
+    count: usize,
+    mut next_observation: impl FnMut(usize) -> Result<haga::shape::Observation>,
+    mut each: impl FnMut(usize, &haga::shape::Observation, &FrameResult) -> Result<()>,
+) -> Result<Tracked> {
+    let mut tracker = Tracker::new(model, params)?;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let bar = crate::progress::bar(count as u64, "tracking");
+    let start = std::time::Instant::now();
+    let mut frames = Vec::with_capacity(count);
+    for k in 0..count {
+        let obs = next_observation(k)?;
+        let r = tracker
+            .step(&obs, &mut rng)
+            .with_context(|| format!("tracking frame {}", k + 1))?;
+        each(k, &obs, &r)?;
+        frames.push(r);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(Tracked {
+        frames,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Writes track.amc, track.bvh, track.csv and summary.json into `out`.
+pub fn write_track_outputs(
+    out: &Path,
+    model: &MotionSubspace,
+    tracked: &Tracked,
+    frame_rate: f64,
+    extra: serde_json::Value,
+) -> Result<()> {
+    let motion = tracked.motion(frame_rate);
+    write_output(
+        &out.join("track.amc"),
+        motion.to_amc_string(&model.skeleton)?.as_bytes(),
+    )?;
+    let mut opts = BvhOptions::centimetres(&model.skeleton);
+    opts.frame_rate = Some(frame_rate);
+    write_output(
+        &out.join("track.bvh"),
+        to_bvh_string(&model.skeleton, &motion, opts)?.as_bytes(),
+    )?;
+    let m = model.dim();
+    let mut csv = String::from(
+        "frame,cost,evaluations,milliseconds,yaw_deg,pitch_deg,roll_deg,root_rx_deg,root_ry_deg,root_rz_deg",
+    );
+    for k in 1..=m {
+        csv.push_str(&format!(",x{k}"));
+    }
+    csv.push_str(",reinit,flipped\n");
+    for (i, r) in tracked.frames.iter().enumerate() {
+        csv.push_str(&csv_row(i + 1, r));
+    }
+    write_output(&out.join("track.csv"), csv.as_bytes())?;
+    let (fps, evals, reinit, flips) = tracked.figures();
+    let mut summary = json!({
+        "frames": tracked.frames.len(),
+        "frames_per_second": fps,
+        "evaluations_per_frame": evals,
+        "reinitialisations": reinit,
+        "flips": flips,
+        "seconds": tracked.seconds,
+        "frame_rate_hz": frame_rate,
+        "threads": rayon::current_num_threads(),
+    });
+    if let (Some(s), Some(e)) = (summary.as_object_mut(), extra.as_object()) {
+        for (k, v) in e {
+            s.insert(k.clone(), v.clone());
+        }
+    }
+    write_output(
+        &out.join("summary.json"),
+        format!("{}\n", serde_json::to_string_pretty(&summary)?).as_bytes(),
+    )?;
+    Ok(())
+}
+
+/// Builds the thread pool of `--threads` (the global one when absent).
+pub fn with_threads<T>(threads: Option<usize>, f: impl FnOnce() -> Result<T> + Send) -> Result<T>
+where
+    T: Send,
+{
+    match threads {
+        None => f(),
+        Some(0) => bail!("--threads must be at least 1"),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .context("starting the worker threads")?
+            .install(f),
+    }
+}
+
+/// Runs `haga track`.
+pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
+    let model = load_model(&ctx.file(&args.model)?)?;
+    let files = frame_files(&args.frames)?;
+    let fps = match args.fps {
+        Some(f) if f.is_finite() && f > 0.0 => f,
+        Some(f) => bail!("--fps must be positive, got {f}"),
+        None => recorded_rate(&args.frames).unwrap_or(30.0),
+    };
+    let params = track_params(
+        args.paper,
+        fps,
+        args.lambda,
+        args.mu,
+        args.generations,
+        args.init_budget,
+    );
+    params.check()?;
+    let overlays = args.out.join("overlays");
+    std::fs::create_dir_all(&overlays)
+        .with_context(|| format!("creating {}", overlays.display()))?;
+    let outline = OutlineModel::new(&model.skeleton, params.init.fitness.outline);
+    let mut buf = OutlineBuffers::default();
+    let write_overlays = !args.no_overlays;
+    let tracked = with_threads(args.threads, || {
+        track_observations(
+            &model,
+            params.clone(),
+            args.seed,
+            files.len(),
+            |k| observe(&files[k], args.threshold),
+            |k, obs, r| {
+                if write_overlays {
+                    let img =
+                        pose_overlay(&outline, &r.estimate.pose(), &obs.mask, &obs.points, &mut buf)?;
+                    write_output(
+                        &overlays.join(format!("frame_{:05}.png", k + 1)),
+                        &crate::images::png_bytes(&img)?,
+                    )?;
+                }
+                Ok(())
+            },
+        )
+    })?;
+    write_track_outputs(
+        &args.out,
+        &model,
+        &tracked,
+        fps,
+        json!({
+            "model": args.model.display().to_string(),
+            "frames_dir": args.frames.display().to_string(),
+            "seed": args.seed,
+            "paper_mode": args.paper,
+        }),
+    )?;
+    let (fps_done, evals, reinit, flips) = tracked.figures();
+    let mut text = String::new();
+    outln!(
+        text,
+        "tracked {} frames: {:.1} frames per second, {:.0} evaluations per frame, {} re-initialisations, {} flips",
+        tracked.frames.len(),
+        fps_done,
+        evals,
+        reinit,
+        flips
+    );
+    outln!(
+        text,
+        "wrote {}/track.amc, track.bvh, track.csv, summary.json{}",
+        args.out.display(),
+        if write_overlays { ", overlays/" } else { "" }
+    );
+    super::print_stdout(&text)?;
+    Ok(Outcome::Ok)
+}
