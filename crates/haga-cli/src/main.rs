@@ -41,6 +41,10 @@ enum Command {
     Track(cmd::track::Args),
     /// Compare an estimated motion with mocap ground truth (Eqs. 9–11, MPJPE, plots).
     Eval(cmd::eval::Args),
+    /// The end-to-end job on the default data: learn, render, track, evaluate.
+    Demo(cmd::demo::Args),
+    /// The paper's experiments: single images (static) and tracking (table4).
+    Experiment(cmd::experiment::Args),
     /// Print speed figures of the hot paths.
     Bench(cmd::bench::Args),
 }
@@ -66,6 +70,8 @@ fn main() -> ExitCode {
         Command::Estimate(a) => cmd::estimate::run(&ctx, a),
         Command::Track(a) => cmd::track::run(&ctx, a),
         Command::Eval(a) => cmd::eval::run(&ctx, a),
+        Command::Demo(a) => cmd::demo::run(&ctx, a),
+        Command::Experiment(a) => cmd::experiment::run(&ctx, a),
         Command::Bench(a) => cmd::bench::run(&ctx, a),
     };
     match result {

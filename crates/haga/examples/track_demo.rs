@@ -45,6 +45,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "yaw" => sp.view.yaw_deg = x,
             "seed" => seed = x as u64,
             "oracle" => oracle = x > 0.0,
+            "tilt" => {
+                tp.init.pitch_deg = x;
+                tp.init.roll_deg = x;
+            }
+            "cmaes" => {
+                if x > 0.0 {
+                    tp.init.optimizer = haga::estimate::OptimizerKind::Cmaes;
+                }
+            }
             "flip" => tp.flip_margin = x,
             "reinit" => tp.reinit_factor = x,
             _ => return Err(format!("unknown key {k}").into()),

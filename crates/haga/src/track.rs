@@ -493,7 +493,8 @@ impl<'a> Tracker<'a> {
             })
             .collect();
         let known = centre_cost.is_finite();
-        let mut costs = self.scored(prior, 
+        let mut costs = self.scored(
+            prior,
             fitness,
             &zs.iter()
                 .skip(usize::from(known))
@@ -516,7 +517,8 @@ impl<'a> Tracker<'a> {
                     c
                 })
                 .collect();
-            let cc = self.scored(prior, 
+            let cc = self.scored(
+                prior,
                 fitness,
                 &children.iter().map(|z| to_state(z)).collect::<Vec<_>>(),
             );

@@ -65,12 +65,7 @@ impl Figure for PerJoint<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
         let r = self.0;
         root.fill(&WHITE).map_err(pe)?;
-        let top = r
-            .per_bone_deg
-            .iter()
-            .map(|b| b.1)
-            .fold(1.0f64, f64::max)
-            * 1.1;
+        let top = r.per_bone_deg.iter().map(|b| b.1).fold(1.0f64, f64::max) * 1.1;
         let n = r.per_bone_deg.len();
         let mut chart = ChartBuilder::on(root)
             .caption(
@@ -106,7 +101,10 @@ impl Figure for PerJoint<'_> {
         chart
             .draw_series(r.per_bone_deg.iter().enumerate().map(|(i, (_, e))| {
                 Rectangle::new(
-                    [(0.0, SegmentValue::Exact(i)), (*e, SegmentValue::Exact(i + 1))],
+                    [
+                        (0.0, SegmentValue::Exact(i)),
+                        (*e, SegmentValue::Exact(i + 1)),
+                    ],
                     BLUE.mix(0.6).filled(),
                 )
             }))
@@ -264,7 +262,11 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     if let Some(p) = &args.json {
         super::write_output(
             p,
-            format!("{}\n", serde_json::to_string_pretty(&report_json(&r, refs))?).as_bytes(),
+            format!(
+                "{}\n",
+                serde_json::to_string_pretty(&report_json(&r, refs))?
+            )
+            .as_bytes(),
         )?;
         outln!(text, "wrote {}", p.display());
     }

@@ -1,8 +1,10 @@
 //! Subcommands and what they share: data lookup and file loading with context.
 
 pub mod bench;
+pub mod demo;
 pub mod estimate;
 pub mod eval;
+pub mod experiment;
 pub mod export_bvh;
 pub mod info;
 pub mod learn;

@@ -109,7 +109,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         &SequenceParams {
             frames: Some(range),
             every: args.every,
-            view: view.clone(),
+            view,
             noise: args.noise,
             seed: args.seed,
         },
@@ -125,7 +125,10 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         bar.inc(1);
     }
     bar.finish_and_clear();
-    for (name, frames) in [("truth.amc", &seq.truth), ("truth_camera.amc", &seq.truth_camera)] {
+    for (name, frames) in [
+        ("truth.amc", &seq.truth),
+        ("truth_camera.amc", &seq.truth_camera),
+    ] {
         let m = Motion {
             frames: frames.clone(),
             frame_rate: seq.frame_rate,

@@ -292,8 +292,13 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             |k| observe(&files[k], args.threshold),
             |k, obs, r| {
                 if write_overlays {
-                    let img =
-                        pose_overlay(&outline, &r.estimate.pose(), &obs.mask, &obs.points, &mut buf)?;
+                    let img = pose_overlay(
+                        &outline,
+                        &r.estimate.pose(),
+                        &obs.mask,
+                        &obs.points,
+                        &mut buf,
+                    )?;
                     write_output(
                         &overlays.join(format!("frame_{:05}.png", k + 1)),
                         &crate::images::png_bytes(&img)?,

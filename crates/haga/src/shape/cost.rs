@@ -90,6 +90,18 @@ pub enum CostKind {
     Assignment,
 }
 
+impl std::str::FromStr for CostKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "paper" => Ok(CostKind::Paper),
+            "symmetric" => Ok(CostKind::Symmetric),
+            "assignment" => Ok(CostKind::Assignment),
+            _ => Err(format!("unknown cost `{s}` (paper, symmetric, assignment)")),
+        }
+    }
+}
+
 /// The matching cost of `query` (image) against `candidate` (model).
 pub fn matching_cost(query: &Descriptors, candidate: &Descriptors, kind: CostKind) -> f64 {
     match kind {

@@ -1,0 +1,191 @@
+//! `haga demo`: the whole job on the default data — learn walking from 07_01, render 35_01
+//! (another subject) at 30 Hz, side view, noise 1, with the independent renderer, track it,
+//! evaluate it, and print the error beside its reference rows.
+
+use super::eval::{report_json, report_text, write_plots};
+use super::track::{track_observations, track_params, with_threads, write_track_outputs};
+use super::{Context, write_output};
+use crate::{Outcome, outln};
+use anyhow::{Context as _, Result};
+use haga::metrics::{evaluate, reference_errors};
+use haga::mocap::Motion;
+use haga::render::overlay::pose_overlay;
+use haga::render::{OutlineBuffers, OutlineModel};
+use haga::shape::{Observation, ObserveParams};
+use haga::subspace::{SubspaceParams, TrainingSet};
+use haga::synthetic::{SequenceParams, render_sequence};
+use rand::SeedableRng;
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Arguments of `haga demo`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "haga-demo")]
+    out: PathBuf,
+    /// Seed of the noise and the search.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Training motion (ASF and AMC).
+    #[arg(long, default_value = "07.asf")]
+    train_asf: PathBuf,
+    /// Training motion (AMC).
+    #[arg(long, default_value = "07_01.amc")]
+    train_amc: PathBuf,
+    /// Test motion's skeleton (ASF).
+    #[arg(long, default_value = "35.asf")]
+    test_asf: PathBuf,
+    /// Test motion (AMC).
+    #[arg(long, default_value = "35_01.amc")]
+    test_amc: PathBuf,
+    /// The paper's tracker (see `haga track --paper`).
+    #[arg(long)]
+    paper: bool,
+}
+
+/// Runs `haga demo`.
+pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
+    let start = std::time::Instant::now();
+    let (_, train_skel) = ctx.skeleton(&args.train_asf)?;
+    let (train_path, train) = ctx.motion(&args.train_amc, &train_skel)?;
+    let (_, test_skel) = ctx.skeleton(&args.test_asf)?;
+    let (test_path, test) = ctx.motion(&args.test_amc, &test_skel)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let mut text = String::new();
+    // 1. Learn.
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(args.seed);
+    let name = train_path
+        .file_name()
+        .map_or("train".into(), |n| n.to_string_lossy().into_owned());
+    let model = SubspaceParams::default()
+        .fit(&[TrainingSet::whole(name, &train_skel, &train)], &mut rng)
+        .context("learning the subspace")?;
+    model.save(&args.out.join("model.json"))?;
+    outln!(
+        text,
+        "1. learned a {}-dimensional walking subspace from {} ({} frames): {}/model.json",
+        model.dim(),
+        train_path.display(),
+        train.len(),
+        args.out.display()
+    );
+    // 2. Render the test sequence.
+    let seq = render_sequence(
+        &test_skel,
+        &test,
+        &SequenceParams {
+            seed: args.seed,
+            ..SequenceParams::default()
+        },
+    )?;
+    let frames_dir = args.out.join("frames");
+    std::fs::create_dir_all(&frames_dir)
+        .with_context(|| format!("creating {}", frames_dir.display()))?;
+    for (k, m) in seq.masks.iter().enumerate() {
+        write_output(
+            &frames_dir.join(format!("frame_{:05}.png", k + 1)),
+            &crate::images::png_bytes(m)?,
+        )?;
+    }
+    let truth_cam = Motion {
+        frames: seq.truth_camera.clone(),
+        frame_rate: seq.frame_rate,
+    };
+    write_output(
+        &frames_dir.join("truth_camera.amc"),
+        truth_cam.to_amc_string(&test_skel)?.as_bytes(),
+    )?;
+    outln!(
+        text,
+        "2. rendered {} frames of {} at {} Hz (side view, noise 1, independent renderer): {}/",
+        seq.masks.len(),
+        test_path.display(),
+        seq.frame_rate,
+        frames_dir.display()
+    );
+    // 3. Track. The model's skeleton is subject 07's; the estimate's joint angles are
+    //    compared with subject 35's (the same CMU DOF layout).
+    let params = track_params(args.paper, seq.frame_rate, None, None, None, None);
+    let track_dir = args.out.join("track");
+    let overlays = track_dir.join("overlays");
+    std::fs::create_dir_all(&overlays)
+        .with_context(|| format!("creating {}", overlays.display()))?;
+    let outline = OutlineModel::new(&model.skeleton, params.init.fitness.outline);
+    let mut buf = OutlineBuffers::default();
+    let tracked = with_threads(args.threads, || {
+        track_observations(
+            &model,
+            params.clone(),
+            args.seed,
+            seq.masks.len(),
+            |k| {
+                Observation::from_mask(&seq.masks[k], &ObserveParams::default())
+                    .with_context(|| format!("frame {}", k + 1))
+            },
+            |k, obs, r| {
+                let img = pose_overlay(
+                    &outline,
+                    &r.estimate.pose(),
+                    &obs.mask,
+                    &obs.points,
+                    &mut buf,
+                )?;
+                write_output(
+                    &overlays.join(format!("frame_{:05}.png", k + 1)),
+                    &crate::images::png_bytes(&img)?,
+                )
+            },
+        )
+    })?;
+    write_track_outputs(
+        &track_dir,
+        &model,
+        &tracked,
+        seq.frame_rate,
+        json!({"seed": args.seed, "paper_mode": args.paper}),
+    )?;
+    let (fps, evals, reinit, flips) = tracked.figures();
+    outln!(
+        text,
+        "3. tracked them at {fps:.1} frames per second ({evals:.0} evaluations per frame, {reinit} re-initialisations, {flips} flips): {}/track.amc, track.bvh, track.csv, overlays/",
+        track_dir.display()
+    );
+    // 4. Evaluate.
+    let est = tracked.motion(seq.frame_rate);
+    let report = evaluate(&test_skel, &seq.truth_camera, &est.frames)?;
+    let refs = reference_errors(&model, &seq.truth);
+    let mut json = report_json(&report, Some(refs));
+    if let Some(o) = json.as_object_mut() {
+        o.insert("frames_per_second".into(), json!(fps));
+        o.insert("seconds_total".into(), json!(start.elapsed().as_secs_f64()));
+    }
+    write_output(
+        &args.out.join("eval.json"),
+        format!("{}\n", serde_json::to_string_pretty(&json)?).as_bytes(),
+    )?;
+    let plots = write_plots(&args.out.join("plots"), &report, Some(refs))?;
+    outln!(text, "4. evaluation against the mocap truth:");
+    for line in report_text(&report, Some(refs)).lines() {
+        outln!(text, "   {line}");
+    }
+    outln!(
+        text,
+        "   (floor: the error of the truth's own projection onto this one-subject subspace, Eq. 1; \
+         mean pose: the error of always answering the model's average posture)"
+    );
+    outln!(
+        text,
+        "   {}/eval.json, {} plots in {}/plots",
+        args.out.display(),
+        plots.len(),
+        args.out.display()
+    );
+    outln!(text, "done in {:.0} s", start.elapsed().as_secs_f64());
+    super::print_stdout(&text)?;
+    Ok(Outcome::Ok)
+}

@@ -1,0 +1,208 @@
+//! The estimation, tracking and evaluation commands end to end on real CMU data: learn from
+//! 07_01, render part of 07_02 with the independent renderer, estimate, track, evaluate.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use std::path::Path;
+
+fn haga() -> Command {
+    Command::cargo_bin("haga").unwrap()
+}
+
+/// A model and a short rendered sequence (10 frames at 30 Hz, side view, noise 1).
+fn setup(dir: &Path) {
+    haga()
+        .args(["learn", "--asf", "07.asf", "--amc", "07_01.amc", "--out"])
+        .arg(dir.join("walk.json"))
+        .assert()
+        .success();
+    haga()
+        .args([
+            "render",
+            "--asf",
+            "07.asf",
+            "--amc",
+            "07_02.amc",
+            "--frames",
+            "1..40",
+            "--every",
+            "4",
+            "--noise",
+            "1",
+            "--out",
+        ])
+        .arg(dir.join("frames"))
+        .assert()
+        .success();
+}
+
+#[test]
+fn estimate_track_and_eval_work_end_to_end() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    setup(d);
+    assert!(d.join("frames/truth_camera.amc").exists());
+    // One image, every optimizer, JSON output and a one-frame AMC of 62 DOFs.
+    for opt in ["haga", "cmaes", "apf", "aga", "random"] {
+        let out = haga()
+            .arg("estimate")
+            .arg(d.join("frames/frame_00001.png"))
+            .arg("--model")
+            .arg(d.join("walk.json"))
+            .arg("--out")
+            .arg(d.join(format!("{opt}.amc")))
+            .args(["--optimizer", opt, "--budget", "300", "--json"])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{opt}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["evaluations"], 300);
+        assert!(v["cost"].as_f64().unwrap().is_finite());
+        let s = haga::mocap::Skeleton::from_asf_file(
+            haga::data::locate_data(None).unwrap().join("cmu/07.asf"),
+        )
+        .unwrap();
+        let m = haga::mocap::Motion::from_amc_file(d.join(format!("{opt}.amc")), &s).unwrap();
+        assert_eq!(m.len(), 1);
+        assert_eq!(m.frames[0].joints.len(), 56);
+    }
+    // Tracking with one and two threads gives the same motion.
+    for (threads, out) in [("1", "t1"), ("2", "t2")] {
+        haga()
+            .arg("track")
+            .arg("--model")
+            .arg(d.join("walk.json"))
+            .arg("--frames")
+            .arg(d.join("frames"))
+            .arg("--out")
+            .arg(d.join(out))
+            .args(["--threads", threads, "--seed", "3"])
+            .assert()
+            .success()
+            .stdout(predicate::str::contains("tracked 10 frames"));
+    }
+    let a = std::fs::read(d.join("t1/track.amc")).unwrap();
+    assert_eq!(a, std::fs::read(d.join("t2/track.amc")).unwrap());
+    for f in [
+        "track.bvh",
+        "track.csv",
+        "summary.json",
+        "overlays/frame_00010.png",
+    ] {
+        assert!(d.join("t1").join(f).exists(), "{f} missing");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("t1/summary.json")).unwrap()).unwrap();
+    for k in [
+        "frames",
+        "frames_per_second",
+        "evaluations_per_frame",
+        "reinitialisations",
+    ] {
+        assert!(summary.get(k).is_some(), "summary.json lacks {k}");
+    }
+    let csv = std::fs::read_to_string(d.join("t1/track.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 11);
+    assert!(csv.starts_with("frame,cost,evaluations,milliseconds,yaw_deg"));
+    // Evaluation with the reference rows; the tracker must beat the mean pose here.
+    haga()
+        .args(["eval", "--asf", "07.asf", "--truth"])
+        .arg(d.join("frames/truth_camera.amc"))
+        .arg("--estimate")
+        .arg(d.join("t1/track.amc"))
+        .arg("--model")
+        .arg(d.join("walk.json"))
+        .arg("--json")
+        .arg(d.join("eval.json"))
+        .arg("--plots")
+        .arg(d.join("plots"))
+        .assert()
+        .success();
+    let e: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("eval.json")).unwrap()).unwrap();
+    for k in [
+        "mu_seq_deg",
+        "sigma_seq_deg",
+        "mpjpe_mm",
+        "frames",
+        "mu_seq_lr_deg",
+        "lr_mirrored",
+        "floor_deg",
+        "mean_pose_deg",
+    ] {
+        assert!(e.get(k).is_some(), "eval.json lacks {k}");
+    }
+    assert_eq!(e["frames"], 10);
+    let (mu, mean) = (
+        e["mu_seq_lr_deg"].as_f64().unwrap(),
+        e["mean_pose_deg"].as_f64().unwrap(),
+    );
+    assert!(mu < mean, "tracked {mu}° vs mean pose {mean}°");
+    assert!(d.join("plots/per_frame_error.png").exists());
+    assert!(d.join("plots/per_joint_error.svg").exists());
+}
+
+#[test]
+fn pipeline_commands_reject_bad_input_with_exit_code_2() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    haga()
+        .args(["learn", "--asf", "07.asf", "--amc", "07_01.amc", "--out"])
+        .arg(d.join("walk.json"))
+        .assert()
+        .success();
+    std::fs::create_dir_all(d.join("empty")).unwrap();
+    haga()
+        .arg("track")
+        .arg("--model")
+        .arg(d.join("walk.json"))
+        .arg("--frames")
+        .arg(d.join("empty"))
+        .arg("--out")
+        .arg(d.join("out"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("no PNG or JPEG images"));
+    std::fs::write(d.join("not.png"), b"hello").unwrap();
+    haga()
+        .arg("estimate")
+        .arg(d.join("not.png"))
+        .arg("--model")
+        .arg(d.join("walk.json"))
+        .arg("--out")
+        .arg(d.join("p.amc"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("not.png"));
+    assert!(!d.join("p.amc").exists());
+    haga()
+        .arg("estimate")
+        .arg(d.join("not.png"))
+        .arg("--model")
+        .arg(d.join("walk.json"))
+        .arg("--out")
+        .arg(d.join("p.amc"))
+        .args(["--optimizer", "simplex"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("unknown optimizer"));
+    haga()
+        .args([
+            "eval",
+            "--asf",
+            "07.asf",
+            "--truth",
+            "07_01.amc",
+            "--estimate",
+            "07_02.amc",
+        ])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("frames"));
+}
