@@ -3,7 +3,10 @@
 //! it and print μ_seq (raw and left–right resolved) beside the floor and mean-pose rows.
 //!
 //! Run: `cargo run --release -p haga --example track_demo -- 35.asf 35_01.amc [key=value …]`
-//! with keys lambda, mu, gens, step, momentum, budget, noise, yaw.
+//! with keys (see the code for all) lambda, mu, gens, iters, shrink, step, gstep, momentum,
+//! mprior, scan, prior, wide, budget, restarts, tilt, cmaes, noise, yaw, seed, flip, reinit,
+//! and `oracle=1` (restart every frame from the true pose: what the fitness allows locally).
+//! `VERBOSE=1` prints every frame.
 
 use haga::metrics::{evaluate, reference_errors};
 use haga::mocap::{Motion, Skeleton};
@@ -131,7 +134,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         rep.frames,
         rep.frames as f64 / secs,
         evals as f64 / rep.frames as f64,
-        reinits - 1,
+        reinits.saturating_sub(1),
         flips,
         rep.mu_seq_deg,
         rep.mu_seq_lr_deg,
