@@ -170,25 +170,23 @@ fn pipeline_commands_reject_bad_input_with_exit_code_2() {
         .code(2)
         .stderr(predicate::str::contains("no PNG or JPEG images"));
     std::fs::write(d.join("not.png"), b"hello").unwrap();
-    haga()
-        .arg("estimate")
-        .arg(d.join("not.png"))
-        .arg("--model")
-        .arg(d.join("walk.json"))
-        .arg("--out")
-        .arg(d.join("p.amc"))
+    let estimate = |extra: &[&str]| {
+        let mut c = haga();
+        c.arg("estimate")
+            .arg(d.join("not.png"))
+            .arg("--model")
+            .arg(d.join("walk.json"))
+            .arg("--out")
+            .arg(d.join("p.amc"))
+            .args(extra);
+        c
+    };
+    estimate(&[])
         .assert()
         .code(2)
         .stderr(predicate::str::contains("not.png"));
     assert!(!d.join("p.amc").exists());
-    haga()
-        .arg("estimate")
-        .arg(d.join("not.png"))
-        .arg("--model")
-        .arg(d.join("walk.json"))
-        .arg("--out")
-        .arg(d.join("p.amc"))
-        .args(["--optimizer", "simplex"])
+    estimate(&["--optimizer", "simplex"])
         .assert()
         .code(2)
         .stderr(predicate::str::contains("unknown optimizer"));

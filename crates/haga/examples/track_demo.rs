@@ -38,6 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "prior" => tp.prior_weight = x,
             "mprior" => tp.motion_prior = x,
             "scan" => tp.scan_every = x as usize,
+            "smargin" => tp.scan_margin = x,
             "widef" => tp.wide_factor = x,
             "step" => tp.coord_step = x,
             "gstep" => tp.global_step_deg = [x / 2.0, x, x / 2.0],

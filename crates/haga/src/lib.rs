@@ -7,8 +7,11 @@
 //! Modules in data-flow order (dependencies point one way only):
 //! [`mocap`] (ASF/AMC/BVH I/O) → [`kinematics`] (forward kinematics) → [`subspace`] (PCA,
 //! k-means, model file) → [`render`] (fitness outline, independent test renderer,
-//! overlays) → [`shape`] (observations, shape contexts, χ² costs) → [`fitness`] (Eqs. 3–4) → [`optim`] (AGA, HAGA, baselines behind one trait).
-//! Later stages ( shape contexts, fitness, optimizers, tracking, metrics) build on these.
+//! overlays) → [`shape`] (observations, shape contexts, χ² costs) → [`fitness`] (Eqs. 3–4)
+//! → [`optim`] (AGA, HAGA, CMA-ES, annealed particle filter, random search behind one trait)
+//! → [`estimate`] (one image) → [`track`] (the (μ/μ, λ)-ES tracker) → [`metrics`]
+//! (Eqs. 9–11, MPJPE, reference rows). [`synthetic`] renders test sequences from mocap with
+//! the independent renderer.
 #![deny(missing_docs)]
 
 pub mod data;

@@ -67,6 +67,8 @@ pub struct TrackParams {
     /// Each frame, also score every `scan_every`-th training pose at the predicted heading and
     /// search around the best of those and the prediction (0: off, the paper).
     pub scan_every: usize,
+    /// Relative margin by which a scanned training pose must beat the prediction.
+    pub scan_margin: f64,
     /// Weight of the temporal prior: candidates pay `prior_weight ×` their mean squared
     /// distance to the prediction in step units (0: none, the paper; its search region is
     /// the only prior there).
@@ -102,6 +104,7 @@ impl Default for TrackParams {
             prior_weight: 0.0,
             motion_prior: 1.0,
             scan_every: 8,
+            scan_margin: 0.0,
             coord_step: 1.0,
             global_step_deg: [3.0, 1.5, 1.5],
             frame_rate: 30.0,
@@ -219,11 +222,7 @@ fn coordinate_speed(subspace: &MotionSubspace) -> (Vec<f64>, f64) {
     (sum.iter().map(|s| (s / n as f64).sqrt()).collect(), rate)
 }
 
-fn normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
-    let u1: f64 = rng.random::<f64>().max(1e-300);
-    let u2: f64 = rng.random();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
+use crate::optim::standard_normal as normal;
 
 /// Table 2's operator `op` on a standard-normal vector; mutations draw fresh N(0, 1) genes.
 fn evolve<R: Rng + ?Sized>(op: usize, z: &mut [f64], rng: &mut R) {
@@ -595,11 +594,16 @@ impl<'a> Tracker<'a> {
             }
             let c = self.costs(&fitness, &states);
             evals += states.len();
-            let (i, best) = c
+            let (mut i, mut best) = c
                 .iter()
                 .enumerate()
                 .min_by(|a, b| a.1.total_cmp(b.1))
                 .map_or((0, f64::INFINITY), |(i, c)| (i, *c));
+            // A training pose must beat the prediction clearly to replace it.
+            if i != 0 && best > c[0] * (1.0 - p.scan_margin) {
+                i = 0;
+                best = c[0];
+            }
             centre = states.swap_remove(i);
             cost = best + self.penalty(&centre, &prior);
         }

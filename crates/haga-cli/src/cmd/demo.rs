@@ -3,13 +3,14 @@
 //! evaluate it, and print the error beside its reference rows.
 
 use super::eval::{report_json, report_text, write_plots};
-use super::track::{track_observations, track_params, with_threads, write_track_outputs};
+use super::track::{
+    track_observations, track_params, with_threads, write_overlay, write_track_outputs,
+};
 use super::{Context, write_output};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result};
 use haga::metrics::{evaluate, reference_errors};
 use haga::mocap::Motion;
-use haga::render::overlay::pose_overlay;
 use haga::render::{OutlineBuffers, OutlineModel};
 use haga::shape::{Observation, ObserveParams};
 use haga::subspace::{SubspaceParams, TrainingSet};
@@ -127,19 +128,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
                 Observation::from_mask(&seq.masks[k], &ObserveParams::default())
                     .with_context(|| format!("frame {}", k + 1))
             },
-            |k, obs, r| {
-                let img = pose_overlay(
-                    &outline,
-                    &r.estimate.pose(),
-                    &obs.mask,
-                    &obs.points,
-                    &mut buf,
-                )?;
-                write_output(
-                    &overlays.join(format!("frame_{:05}.png", k + 1)),
-                    &crate::images::png_bytes(&img)?,
-                )
-            },
+            |k, obs, r| write_overlay(&overlays, k, &outline, &mut buf, obs, r),
         )
     })?;
     write_track_outputs(
@@ -164,10 +153,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         o.insert("frames_per_second".into(), json!(fps));
         o.insert("seconds_total".into(), json!(start.elapsed().as_secs_f64()));
     }
-    write_output(
-        &args.out.join("eval.json"),
-        format!("{}\n", serde_json::to_string_pretty(&json)?).as_bytes(),
-    )?;
+    super::write_json(&args.out.join("eval.json"), &json)?;
     let plots = write_plots(&args.out.join("plots"), &report, Some(refs))?;
     outln!(text, "4. evaluation against the mocap truth:");
     for line in report_text(&report, Some(refs)).lines() {

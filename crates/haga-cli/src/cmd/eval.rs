@@ -260,14 +260,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     };
     let mut text = report_text(&r, refs);
     if let Some(p) = &args.json {
-        super::write_output(
-            p,
-            format!(
-                "{}\n",
-                serde_json::to_string_pretty(&report_json(&r, refs))?
-            )
-            .as_bytes(),
-        )?;
+        super::write_json(p, &report_json(&r, refs))?;
         outln!(text, "wrote {}", p.display());
     }
     if let Some(dir) = &args.plots {

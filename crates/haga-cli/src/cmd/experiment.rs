@@ -144,6 +144,31 @@ fn parse_views(s: &str) -> Result<Vec<f64>> {
     Ok(v)
 }
 
+/// A test sequence at azimuth `yaw` (default camera otherwise; noise seed 1, so every
+/// optimizer and tracking seed sees the same images).
+fn render_view(
+    skel: &Skeleton,
+    motion: &Motion,
+    every: usize,
+    yaw: f64,
+    noise: u8,
+) -> Result<haga::synthetic::Sequence> {
+    Ok(render_sequence(
+        skel,
+        motion,
+        &SequenceParams {
+            every,
+            view: ViewParams {
+                yaw_deg: yaw,
+                ..ViewParams::default()
+            },
+            noise,
+            seed: 1,
+            frames: None,
+        },
+    )?)
+}
+
 fn wrap(d: f64) -> f64 {
     (d + 180.0).rem_euclid(360.0) - 180.0
 }
@@ -193,20 +218,7 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
     let mut images = Vec::new(); // (view index, frame index, observation)
     let mut truths = Vec::new();
     for (vi, &yaw) in views.iter().enumerate() {
-        let seq = render_sequence(
-            &skel,
-            &motion,
-            &SequenceParams {
-                every: a.every,
-                view: ViewParams {
-                    yaw_deg: yaw,
-                    ..ViewParams::default()
-                },
-                noise: a.noise,
-                seed: 1,
-                frames: None,
-            },
-        )?;
+        let seq = render_view(&skel, &motion, a.every, yaw, a.noise)?;
         for (k, m) in seq.masks.iter().enumerate() {
             let obs = Observation::from_mask(m, &ObserveParams::default())
                 .with_context(|| format!("view {yaw}°, frame {}", k + 1))?;
@@ -385,18 +397,14 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
         }
     }
     write_output(&a.out.join("static.md"), md.as_bytes())?;
-    write_output(
+    super::write_json(
         &a.out.join("static.json"),
-        format!(
-            "{}\n",
-            serde_json::to_string_pretty(&json!({
-                "amc": amc_path.display().to_string(),
-                "every": a.every, "noise": a.noise, "budget": a.budget, "seeds": a.seeds,
-                "threads": a.threads, "views": views,
-                "floor_deg": floor, "mean_pose_deg": mean_pose, "rows": rows,
-            }))?
-        )
-        .as_bytes(),
+        &json!({
+            "amc": amc_path.display().to_string(),
+            "every": a.every, "noise": a.noise, "budget": a.budget, "seeds": a.seeds,
+            "threads": a.threads, "views": views,
+            "floor_deg": floor, "mean_pose_deg": mean_pose, "rows": rows,
+        }),
     )?;
     // Table 3-style example: the middle image of the last view, HAGA (or the first
     // optimizer), seed 1.
@@ -611,20 +619,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         let (_, skel): (PathBuf, Skeleton) = ctx.skeleton(Path::new(asf))?;
         let (_, motion): (PathBuf, Motion) = ctx.motion(Path::new(amc), &skel)?;
         for &yaw in &views {
-            let seq = render_sequence(
-                &skel,
-                &motion,
-                &SequenceParams {
-                    every: a.every,
-                    view: ViewParams {
-                        yaw_deg: yaw,
-                        ..ViewParams::default()
-                    },
-                    noise: a.noise,
-                    seed: 1,
-                    frames: None,
-                },
-            )?;
+            let seq = render_view(&skel, &motion, a.every, yaw, a.noise)?;
             let obs: Vec<Observation> = seq
                 .masks
                 .iter()
@@ -696,16 +691,12 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         bail!("--only matched none of the Table 4 sequences");
     }
     write_output(&a.out.join("table4.md"), md.as_bytes())?;
-    write_output(
+    super::write_json(
         &a.out.join("table4.json"),
-        format!(
-            "{}\n",
-            serde_json::to_string_pretty(&json!({
-                "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
-                "paper_mode": a.paper, "threads": rayon::current_num_threads(), "rows": rows,
-            }))?
-        )
-        .as_bytes(),
+        &json!({
+            "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
+            "paper_mode": a.paper, "threads": rayon::current_num_threads(), "rows": rows,
+        }),
     )?;
     let mut text = md;
     outln!(text, "wrote {}", a.out.join("table4.md").display());

@@ -73,6 +73,12 @@ pub fn write_output(path: &Path, bytes: &[u8]) -> Result<()> {
     haga::io::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
 }
 
+/// Writes a JSON value, pretty-printed with a final newline, atomically.
+pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
+    let text = serde_json::to_string_pretty(value).context("formatting JSON")?;
+    write_output(path, format!("{text}\n").as_bytes())
+}
+
 /// Appends a line to a `String` (formatting into a `String` cannot fail).
 #[macro_export]
 macro_rules! outln {

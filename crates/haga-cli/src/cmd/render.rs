@@ -164,10 +164,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
                       removed from every pose when view.follow is true",
         },
     });
-    write_output(
-        &args.out.join("render.json"),
-        format!("{}\n", serde_json::to_string_pretty(&info)?).as_bytes(),
-    )?;
+    super::write_json(&args.out.join("render.json"), &info)?;
     let mut out = String::new();
     outln!(
         out,

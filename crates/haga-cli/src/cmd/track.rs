@@ -236,11 +236,24 @@ pub fn write_track_outputs(
             s.insert(k.clone(), v.clone());
         }
     }
-    write_output(
-        &out.join("summary.json"),
-        format!("{}\n", serde_json::to_string_pretty(&summary)?).as_bytes(),
-    )?;
+    super::write_json(&out.join("summary.json"), &summary)?;
     Ok(())
+}
+
+/// Writes `dir/frame_{k+1:05}.png`: the estimate's outline and skeleton over the mask.
+pub fn write_overlay(
+    dir: &Path,
+    k: usize,
+    outline: &OutlineModel,
+    buf: &mut OutlineBuffers,
+    obs: &haga::shape::Observation,
+    r: &FrameResult,
+) -> Result<()> {
+    let img = pose_overlay(outline, &r.estimate.pose(), &obs.mask, &obs.points, buf)?;
+    write_output(
+        &dir.join(format!("frame_{:05}.png", k + 1)),
+        &crate::images::png_bytes(&img)?,
+    )
 }
 
 /// Builds the thread pool of `--threads` (the global one when absent).
@@ -292,17 +305,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             |k| observe(&files[k], args.threshold),
             |k, obs, r| {
                 if write_overlays {
-                    let img = pose_overlay(
-                        &outline,
-                        &r.estimate.pose(),
-                        &obs.mask,
-                        &obs.points,
-                        &mut buf,
-                    )?;
-                    write_output(
-                        &overlays.join(format!("frame_{:05}.png", k + 1)),
-                        &crate::images::png_bytes(&img)?,
-                    )?;
+                    write_overlay(&overlays, k, &outline, &mut buf, obs, r)?;
                 }
                 Ok(())
             },

@@ -112,13 +112,7 @@ fn two<R: Rng + ?Sized>(n: usize, rng: &mut R) -> (usize, usize) {
 fn mutate<R: Rng + ?Sized>(g: f64, m: Mutation, rng: &mut R) -> f64 {
     match m {
         Mutation::Uniform => rng.random::<f64>(),
-        Mutation::Gaussian(s) => {
-            // Box–Muller from two uniforms (explicit RNG, no extra crate).
-            let u1: f64 = rng.random::<f64>().max(1e-300);
-            let u2: f64 = rng.random();
-            let n = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
-            (g + s * n).clamp(0.0, 1.0)
-        }
+        Mutation::Gaussian(s) => (g + s * super::standard_normal(rng)).clamp(0.0, 1.0),
     }
 }
 

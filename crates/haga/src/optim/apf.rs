@@ -169,10 +169,7 @@ impl Optimizer for AnnealedParticleFilter {
             // Diffusion.
             for x in &mut next {
                 for (k, g) in x.iter_mut().enumerate() {
-                    let u1: f64 = rng.random::<f64>().max(1e-300);
-                    let u2: f64 = rng.random();
-                    let z = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
-                    let v = *g + p.diffusion * spread[k] * z;
+                    let v = *g + p.diffusion * spread[k] * super::standard_normal(rng);
                     *g = if p.circular.contains(&k) {
                         v.rem_euclid(1.0)
                     } else {

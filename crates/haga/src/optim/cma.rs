@@ -21,6 +21,8 @@ pub struct CmaEsParams {
     pub circular: Vec<usize>,
     /// Weight of the out-of-cube penalty.
     pub penalty: f64,
+    /// Mean of the first run (`None`: random, like the restarts).
+    pub start: Option<Vec<f64>>,
 }
 
 impl Default for CmaEsParams {
@@ -30,6 +32,7 @@ impl Default for CmaEsParams {
             population: None,
             circular: Vec::new(),
             penalty: 100.0,
+            start: None,
         }
     }
 }
@@ -71,7 +74,10 @@ impl Optimizer for CmaEs {
         let mut round = 0;
         let mut genes = vec![0.0; n];
         while !problem.exhausted() {
-            let mean: Vec<f64> = (0..n).map(|_| rng.random::<f64>()).collect();
+            let mean: Vec<f64> = match (&p.start, round) {
+                (Some(s), 0) if s.len() == n => s.clone(),
+                _ => (0..n).map(|_| rng.random::<f64>()).collect(),
+            };
             let remaining = problem.remaining();
             let objective = |x: &cmaes::DVector<f64>| -> f64 {
                 let mut outside = 0.0;

@@ -194,6 +194,14 @@ fn result_of<F: CostFunction>(problem: &Problem<F>) -> OptimResult {
     }
 }
 
+/// A standard normal draw by Box–Muller from two uniforms of `rng` (explicit RNG; one
+/// function so every optimizer draws normals the same way).
+pub fn standard_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
+    let u1: f64 = rng.random::<f64>().max(1e-300);
+    let u2: f64 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
 /// Uniform random search: the baseline every optimizer must beat.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct RandomSearch;
