@@ -49,6 +49,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "yaw" => sp.view.yaw_deg = x,
             "seed" => seed = x as u64,
             "oracle" => oracle = x > 0.0,
+            "hyp" => tp.hypotheses = x as usize,
+            "probe" => tp.probe_frames = x as usize,
             "tilt" => {
                 tp.init.pitch_deg = x;
                 tp.init.roll_deg = x;
@@ -71,6 +73,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let skel = Skeleton::from_asf_file(d.join("cmu").join(asf))?;
     let test = Motion::from_amc_file(d.join("cmu").join(amc), &skel)?;
     let seq = render_sequence(&skel, &test, &sp)?;
+    if tp.hypotheses > 1 {
+        let obs: Vec<Observation> = seq
+            .masks
+            .iter()
+            .map(|m| Observation::from_mask(m, &ObserveParams::default()))
+            .collect::<Result<_, _>>()?;
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let t0 = std::time::Instant::now();
+        let frames = haga::track::track_sequence(&sub, &tp, &obs, &mut rng, |_| {})?;
+        let secs = t0.elapsed().as_secs_f64();
+        let est: Vec<_> = frames.iter().map(|f| f.estimate.pose()).collect();
+        let rep = evaluate(&skel, &seq.truth_camera, &est)?;
+        let (floor, mean) = reference_errors(&sub, &seq.truth);
+        println!(
+            "{amc} ({} hypotheses): {:.1} fps, mu {:.2} raw, {:.2} LR, yaw err {:.1} | floor {floor:.2}, mean pose {mean:.2}",
+            tp.hypotheses,
+            rep.frames as f64 / secs,
+            rep.mu_seq_deg,
+            rep.mu_seq_lr_deg,
+            rep.global_rotation_deg
+        );
+        return Ok(());
+    }
     let mut tracker = Tracker::new(&sub, tp)?;
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
     let t0 = std::time::Instant::now();

@@ -89,6 +89,10 @@ pub struct TrackParams {
     pub reinit_window: usize,
     /// Relative cost margin a depth twin must win by to replace the estimate (∞: never).
     pub flip_margin: f64,
+    /// Hypotheses tracked side by side at the start ([`track_sequence`]; 1: one).
+    pub hypotheses: usize,
+    /// Frames over which the hypotheses compete.
+    pub probe_frames: usize,
 }
 
 impl Default for TrackParams {
@@ -117,6 +121,8 @@ impl Default for TrackParams {
             reinit_factor: 2.0,
             reinit_window: 9,
             flip_margin: 0.05,
+            hypotheses: 1,
+            probe_frames: 10,
         }
     }
 }
@@ -193,6 +199,60 @@ pub struct Tracker<'a> {
     recent: Vec<f64>,
     pool: std::cell::RefCell<Vec<FitnessBuffers>>,
     frames_ahead: usize,
+}
+
+/// Tracks a whole sequence of observations. With `params.hypotheses > 1`, that many trackers
+/// (independent HAGA initialisations drawn from the caller's RNG) run side by side over the
+/// first `params.probe_frames` frames and only the one with the lowest summed cost goes on:
+/// the sequence picks the basin that a single silhouette cannot (beyond the paper).
+/// `progress` is called once per frame finished.
+pub fn track_sequence<R: Rng + ?Sized>(
+    subspace: &MotionSubspace,
+    params: &TrackParams,
+    observations: &[Observation],
+    rng: &mut R,
+    mut progress: impl FnMut(usize),
+) -> Result<Vec<FrameResult>, EstimateError> {
+    let k = params.hypotheses.max(1);
+    let probe = params.probe_frames.min(observations.len());
+    let mut trackers = (0..k)
+        .map(|_| Tracker::new(subspace, params.clone()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut results: Vec<Vec<FrameResult>> = vec![Vec::new(); k];
+    let mut start = 0;
+    if k > 1 {
+        for (i, obs) in observations[..probe].iter().enumerate() {
+            for (t, r) in trackers.iter_mut().zip(results.iter_mut()) {
+                r.push(t.step(obs, rng)?);
+            }
+            progress(i);
+        }
+        start = probe;
+    }
+    let total = |r: &[FrameResult]| r.iter().map(|f| f.estimate.cost).sum::<f64>();
+    let best = (0..k)
+        .min_by(|&a, &b| total(&results[a]).total_cmp(&total(&results[b])))
+        .unwrap_or(0);
+    let mut out = std::mem::take(&mut results[best]);
+    // Every hypothesis's evaluations count against the frames they were spent on.
+    for (f, frame) in out.iter_mut().enumerate() {
+        frame.estimate.evaluations += results
+            .iter()
+            .filter_map(|r| r.get(f))
+            .map(|r| r.estimate.evaluations)
+            .sum::<usize>();
+        frame.millis += results
+            .iter()
+            .filter_map(|r| r.get(f))
+            .map(|r| r.millis)
+            .sum::<f64>();
+    }
+    let mut tracker = trackers.swap_remove(best);
+    for (i, obs) in observations.iter().enumerate().skip(start) {
+        out.push(tracker.step(obs, rng)?);
+        progress(i);
+    }
+    Ok(out)
 }
 
 /// Root-mean-square frame-to-frame change of each coordinate over consecutive training
@@ -701,6 +761,49 @@ mod tests {
             }
             assert!(changed, "operator {op} never changed the vector");
         }
+    }
+
+    #[test]
+    fn competing_hypotheses_return_every_frame_and_count_all_work() {
+        let d = crate::data::locate_data(None).unwrap();
+        let s = crate::mocap::Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
+        let m = crate::mocap::Motion::from_amc_file(d.join("cmu/07_01.amc"), &s).unwrap();
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+        let sub = crate::subspace::SubspaceParams::default()
+            .fit(
+                &[crate::subspace::TrainingSet::whole("w", &s, &m)],
+                &mut rng,
+            )
+            .unwrap();
+        let seq = crate::synthetic::render_sequence(
+            &s,
+            &m,
+            &crate::synthetic::SequenceParams {
+                frames: Some(0..16),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let obs: Vec<Observation> = seq
+            .masks
+            .iter()
+            .map(|k| Observation::from_mask(k, &crate::shape::ObserveParams::default()).unwrap())
+            .collect();
+        let mut p = TrackParams::default();
+        p.init.budget = 200;
+        p.init.restarts = 1;
+        let single = track_sequence(&sub, &p, &obs, &mut rng, |_| {}).unwrap();
+        p.hypotheses = 3;
+        p.probe_frames = 2;
+        let mut calls = 0;
+        let multi = track_sequence(&sub, &p, &obs, &mut rng, |_| calls += 1).unwrap();
+        assert_eq!((single.len(), multi.len(), calls), (4, 4, 4));
+        // The first frame's evaluations include all three initialisations.
+        assert_eq!(
+            multi[0].estimate.evaluations,
+            3 * single[0].estimate.evaluations
+        );
+        assert!(multi.iter().all(|f| f.estimate.cost.is_finite()));
     }
 
     #[test]
