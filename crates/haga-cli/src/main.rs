@@ -35,6 +35,8 @@ enum Command {
     Plot(cmd::plot::Args),
     /// Render silhouettes of a mocap sequence with the independent test renderer.
     Render(cmd::render::Args),
+    /// Silhouettes from colour frames or a video by background subtraction.
+    Segment(cmd::segment::Args),
     /// Estimate the pose in one silhouette image (HAGA or a baseline optimizer).
     Estimate(cmd::estimate::Args),
     /// Track joint angles through a folder of silhouette images.
@@ -67,6 +69,7 @@ fn main() -> ExitCode {
         Command::Learn(a) => cmd::learn::run(&ctx, a),
         Command::Plot(a) => cmd::plot::run(&ctx, a),
         Command::Render(a) => cmd::render::run(&ctx, a),
+        Command::Segment(a) => cmd::segment::run(a),
         Command::Estimate(a) => cmd::estimate::run(&ctx, a),
         Command::Track(a) => cmd::track::run(&ctx, a),
         Command::Eval(a) => cmd::eval::run(&ctx, a),

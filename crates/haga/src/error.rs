@@ -16,6 +16,9 @@ pub enum Error {
     /// Observations and shape contexts.
     #[error(transparent)]
     Shape(#[from] crate::shape::ShapeError),
+    /// Background subtraction.
+    #[error(transparent)]
+    Segment(#[from] crate::segment::SegmentError),
     /// The data folder was not found.
     #[error(transparent)]
     Data(#[from] crate::data::DataNotFound),

@@ -11,7 +11,8 @@
 //! → [`optim`] (AGA, HAGA, CMA-ES, annealed particle filter, random search behind one trait)
 //! → [`estimate`] (one image) → [`track`] (the (μ/μ, λ)-ES tracker) → [`metrics`]
 //! (Eqs. 9–11, MPJPE, reference rows). [`synthetic`] renders test sequences from mocap with
-//! the independent renderer.
+//! the independent renderer; [`segment`] turns colour frames into silhouettes before
+//! [`shape`].
 #![deny(missing_docs)]
 
 pub mod data;
@@ -24,6 +25,7 @@ pub mod metrics;
 pub mod mocap;
 pub mod optim;
 pub mod render;
+pub mod segment;
 pub mod shape;
 pub mod subspace;
 pub mod synthetic;

@@ -10,6 +10,7 @@ pub mod info;
 pub mod learn;
 pub mod plot;
 pub mod render;
+pub mod segment;
 pub mod track;
 
 use anyhow::{Context as _, Result};

@@ -37,9 +37,9 @@ pub struct Args {
     /// Frame rate of the images in Hz (default: frame_rate_hz of DIR/render.json, else 30).
     #[arg(long)]
     fps: Option<f64>,
-    /// Foreground threshold (0–255).
+    /// Foreground threshold of mask images (0–255; not used with a background).
     #[arg(long, default_value_t = 127)]
-    threshold: u8,
+    mask_threshold: u8,
     /// Skip the overlay images.
     #[arg(long)]
     no_overlays: bool,
@@ -59,6 +59,10 @@ pub struct Args {
     /// no momentum.
     #[arg(long)]
     paper: bool,
+    /// Colour input: segment every frame against a background first (see `haga segment`).
+    /// `--frames` may then also be a video file.
+    #[command(flatten)]
+    background: super::segment::BackgroundArgs,
 }
 
 /// The image files of a folder, sorted by name.
@@ -275,7 +279,35 @@ where
 /// Runs `haga track`.
 pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let model = load_model(&ctx.file(&args.model)?)?;
-    let files = frame_files(&args.frames)?;
+    let scratch = tempfile::tempdir().context("creating a scratch folder")?;
+    let (mut background, files) = if args.background.given() {
+        let all = super::segment::input_frames(&args.frames, scratch.path())?;
+        let (m, rest) = super::segment::learn_background(&args.background, all)?;
+        (Some(m), rest)
+    } else {
+        (None, frame_files(&args.frames)?)
+    };
+    let seg_params = args.background.params();
+    let rate = args.background.learning_rate;
+    let threshold = args.mask_threshold;
+    let mut observe_frame = |k: usize| -> Result<haga::shape::Observation> {
+        match background.as_mut() {
+            None => observe(&files[k], threshold),
+            Some(m) => {
+                let frame = super::segment::read_rgb(&files[k])?;
+                let s = m
+                    .segment(&frame, &seg_params)
+                    .with_context(|| format!("segmenting {}", files[k].display()))?;
+                if rate > 0.0 {
+                    m.update(&frame, &s.mask, rate)?;
+                }
+                haga::shape::Observation::from_mask(&s.mask, &haga::shape::ObserveParams::default())
+                    .with_context(|| {
+                        format!("{}: no silhouette after segmentation", files[k].display())
+                    })
+            }
+        }
+    };
     let fps = match args.fps {
         Some(f) if f.is_finite() && f > 0.0 => f,
         Some(f) => bail!("--fps must be positive, got {f}"),
@@ -302,7 +334,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             params.clone(),
             args.seed,
             files.len(),
-            |k| observe(&files[k], args.threshold),
+            &mut observe_frame,
             |k, obs, r| {
                 if write_overlays {
                     write_overlay(&overlays, k, &outline, &mut buf, obs, r)?;

@@ -3,7 +3,6 @@
 use super::ShapeError;
 use super::context::{Descriptors, ShapeContextParams};
 use image::{GrayImage, Luma};
-use imageproc::region_labelling::{Connectivity, connected_components};
 use std::path::Path;
 
 /// Parameters of [`Observation::from_mask`].
@@ -77,31 +76,7 @@ impl Observation {
         if fg == (w as usize) * (h as usize) {
             return Err(ShapeError::FullMask);
         }
-        let labels = connected_components(&binary, Connectivity::Eight, Luma([0u8]));
-        let mut counts: Vec<usize> = Vec::new();
-        for p in labels.pixels() {
-            let l = p.0[0] as usize;
-            if l > 0 {
-                if counts.len() <= l {
-                    counts.resize(l + 1, 0);
-                }
-                counts[l] += 1;
-            }
-        }
-        // Largest component; ties go to the lowest label (deterministic).
-        let (best, area) = counts
-            .iter()
-            .enumerate()
-            .skip(1)
-            .fold((0, 0), |acc, (l, &c)| if c > acc.1 { (l, c) } else { acc });
-        let dropped = counts.iter().skip(1).filter(|&&c| c > 0).count() - 1;
-        let kept = GrayImage::from_fn(w, h, |x, y| {
-            Luma([if labels.get_pixel(x, y).0[0] as usize == best {
-                255
-            } else {
-                0
-            }])
-        });
+        let (kept, area, dropped) = crate::segment::largest_component(&binary);
         // Border following (Suzuki–Abe) gives the outer contour and every hole.
         let contours = imageproc::contours::find_contours::<i32>(&kept);
         let mut segments: Vec<[f32; 4]> = Vec::new();
