@@ -112,6 +112,11 @@ pub struct Table4Args {
     /// The paper's tracker (see `haga track --paper`).
     #[arg(long)]
     paper: bool,
+    /// Training trials: `paper` (07_01 and 09_02, as in the paper) or `all-trials` (every
+    /// walk of subject 07 and every run of subject 09; only the other-subject rows are then
+    /// run).
+    #[arg(long, default_value = "paper", value_parser = ["paper", "all-trials"])]
+    models: String,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -565,20 +570,48 @@ const TABLE4: [(&str, &str, &str, &str); 8] = [
     ("another subject", "running", "35.asf", "35_18.amc"),
 ];
 
-fn learn(ctx: &Context, asf: &str, amc: &str) -> Result<MotionSubspace> {
+/// A subspace learned from the given trials of one subject (seed 1).
+fn learn(ctx: &Context, asf: &str, amcs: &[&str]) -> Result<MotionSubspace> {
     let (_, s) = ctx.skeleton(Path::new(asf))?;
-    let (_, m) = ctx.motion(Path::new(amc), &s)?;
+    let motions = amcs
+        .iter()
+        .map(|a| Ok(ctx.motion(Path::new(a), &s)?.1))
+        .collect::<Result<Vec<Motion>>>()?;
+    let sets: Vec<TrainingSet> = amcs
+        .iter()
+        .zip(&motions)
+        .map(|(a, m)| TrainingSet::whole(*a, &s, m))
+        .collect();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
-    Ok(SubspaceParams::default().fit(&[TrainingSet::whole(amc, &s, &m)], &mut rng)?)
+    Ok(SubspaceParams::default().fit(&sets, &mut rng)?)
 }
+
+/// The training trials of `haga experiment table4 --models`: the paper's single sequences,
+/// or every trial of the training subjects.
+const WALK_PAPER: &[&str] = &["07_01.amc"];
+const RUN_PAPER: &[&str] = &["09_02.amc"];
+const WALK_ALL: &[&str] = &["07_01.amc", "07_02.amc", "07_04.amc", "07_05.amc"];
+const RUN_ALL: &[&str] = &[
+    "09_01.amc",
+    "09_02.amc",
+    "09_03.amc",
+    "09_04.amc",
+    "09_05.amc",
+];
 
 fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     if a.seeds == 0 || a.every == 0 {
         bail!("--seeds and --every must be at least 1");
     }
     let views = parse_views(&a.views)?;
-    let walk = learn(ctx, "07.asf", "07_01.amc")?;
-    let run = learn(ctx, "09.asf", "09_02.amc")?;
+    let multi = a.models == "all-trials";
+    let (walk_trials, run_trials) = if multi {
+        (WALK_ALL, RUN_ALL)
+    } else {
+        (WALK_PAPER, RUN_PAPER)
+    };
+    let walk = learn(ctx, "07.asf", walk_trials)?;
+    let run = learn(ctx, "09.asf", run_trials)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let only: Option<Vec<String>> = a.only.as_ref().map(|s| {
         s.split(',')
@@ -588,7 +621,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     let mut md = String::new();
     outln!(
         md,
-        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker; walking model from 07_01 (m = {}), running model from 09_02 (m = {}).\n",
+        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker; walking model from {} (m = {}), running model from {} (m = {}).{}\n",
         a.every,
         haga::mocap::CMU_FRAME_RATE / a.every as f64,
         a.noise,
@@ -598,8 +631,15 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         } else {
             "the default"
         },
+        walk_trials.join(" + "),
         walk.dim(),
-        run.dim()
+        run_trials.join(" + "),
+        run.dim(),
+        if multi {
+            " Same-subject rows are left out: their test trials are training trials here."
+        } else {
+            ""
+        }
     );
     outln!(
         md,
@@ -612,7 +652,9 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     let mut rows = Vec::new();
     for (group, kind, asf, amc) in TABLE4 {
         let stem = amc.trim_end_matches(".amc");
-        if only.as_ref().is_some_and(|o| !o.iter().any(|x| x == stem)) {
+        if only.as_ref().is_some_and(|o| !o.iter().any(|x| x == stem))
+            || (multi && group == "same subject")
+        {
             continue;
         }
         let model = if kind == "walking" { &walk } else { &run };
@@ -695,7 +737,8 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         &a.out.join("table4.json"),
         &json!({
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
-            "paper_mode": a.paper, "threads": rayon::current_num_threads(), "rows": rows,
+            "paper_mode": a.paper, "models": a.models, "walk_trials": walk_trials,
+            "run_trials": run_trials, "threads": rayon::current_num_threads(), "rows": rows,
         }),
     )?;
     let mut text = md;
