@@ -3,39 +3,16 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
 
-use assert_cmd::Command;
+mod common;
+
+use common::{haga, learn_walk, render_walk};
 use predicates::prelude::*;
 use std::path::Path;
 
-fn haga() -> Command {
-    Command::cargo_bin("haga").unwrap()
-}
-
 /// A model and a short rendered sequence (10 frames at 30 Hz, side view, noise 1).
 fn setup(dir: &Path) {
-    haga()
-        .args(["learn", "--asf", "07.asf", "--amc", "07_01.amc", "--out"])
-        .arg(dir.join("walk.json"))
-        .assert()
-        .success();
-    haga()
-        .args([
-            "render",
-            "--asf",
-            "07.asf",
-            "--amc",
-            "07_02.amc",
-            "--frames",
-            "1..40",
-            "--every",
-            "4",
-            "--noise",
-            "1",
-            "--out",
-        ])
-        .arg(dir.join("frames"))
-        .assert()
-        .success();
+    learn_walk(&dir.join("walk.json"));
+    render_walk(&dir.join("frames"), 1);
 }
 
 #[test]
@@ -152,11 +129,7 @@ fn estimate_track_and_eval_work_end_to_end() {
 fn pipeline_commands_reject_bad_input_with_exit_code_2() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    haga()
-        .args(["learn", "--asf", "07.asf", "--amc", "07_01.amc", "--out"])
-        .arg(d.join("walk.json"))
-        .assert()
-        .success();
+    learn_walk(&d.join("walk.json"));
     std::fs::create_dir_all(d.join("empty")).unwrap();
     haga()
         .arg("track")

@@ -4,37 +4,20 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
 
-use assert_cmd::Command;
+mod common;
+
+use common::{haga, learn_walk, render_walk};
 use image::{GrayImage, Rgb, RgbImage};
 use predicates::prelude::*;
 use rand::{RngExt, SeedableRng};
 use std::path::Path;
-
-fn haga() -> Command {
-    Command::cargo_bin("haga").unwrap()
-}
 
 const BACKGROUND: usize = 5;
 
 /// Renders 10 silhouettes of 07_02 and composites `BACKGROUND` background-only frames plus
 /// one colour frame per silhouette into `dir/colour`; returns the true masks.
 fn colour_frames(dir: &Path) -> Vec<GrayImage> {
-    haga()
-        .args([
-            "render",
-            "--asf",
-            "07.asf",
-            "--amc",
-            "07_02.amc",
-            "--frames",
-            "1..40",
-            "--every",
-            "4",
-            "--out",
-        ])
-        .arg(dir.join("truth"))
-        .assert()
-        .success();
+    render_walk(&dir.join("truth"), 0);
     let truth: Vec<GrayImage> = (1..=10)
         .map(|k| {
             image::open(dir.join(format!("truth/frame_{k:05}.png")))
@@ -119,11 +102,7 @@ fn segments_folders_and_videos_and_tracks_from_colour() {
         .success();
     check_masks(&d.join("vmasks"), &truth, BACKGROUND + 1);
     // Tracking straight from colour frames.
-    haga()
-        .args(["learn", "--asf", "07.asf", "--amc", "07_01.amc", "--out"])
-        .arg(d.join("walk.json"))
-        .assert()
-        .success();
+    learn_walk(&d.join("walk.json"));
     haga()
         .arg("track")
         .arg("--model")
