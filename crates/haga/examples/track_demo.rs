@@ -4,7 +4,7 @@
 //!
 //! Run: `cargo run --release -p haga --example track_demo -- 35.asf 35_01.amc [key=value …]`
 //! with keys (see the code for all) lambda, mu, gens, iters, shrink, step, gstep, momentum,
-//! mprior, scan, prior, wide, budget, restarts, tilt, cmaes, noise, yaw, seed, flip, reinit,
+//! mprior, scan, wide, budget, restarts, tilt, cmaes, noise, yaw, seed, flip, reinit,
 //! and `oracle=1` (restart every frame from the true pose: what the fitness allows locally).
 //! `VERBOSE=1` prints every frame.
 
@@ -35,10 +35,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "iters" => tp.iterations = x as usize,
             "shrink" => tp.shrink = x,
             "wide" => tp.wide_fraction = x,
-            "prior" => tp.prior_weight = x,
             "mprior" => tp.motion_prior = x,
             "scan" => tp.scan_every = x as usize,
-            "smargin" => tp.scan_margin = x,
             "widef" => tp.wide_factor = x,
             "step" => tp.coord_step = x,
             "gstep" => tp.global_step_deg = [x / 2.0, x, x / 2.0],

@@ -23,6 +23,11 @@
 use crate::mocap::{Channel, Pose, Skeleton};
 use nalgebra::{Matrix3, Vector3};
 
+/// An angle difference wrapped into [−180°, 180°).
+pub fn wrap_deg(d: f64) -> f64 {
+    (d + 180.0).rem_euclid(360.0) - 180.0
+}
+
 /// Rotation by `deg` degrees about axis 0 = x, 1 = y, 2 = z.
 pub fn axis_rotation(axis: usize, deg: f64) -> Matrix3<f64> {
     let (s, c) = deg.to_radians().sin_cos();

@@ -15,7 +15,7 @@
 //! * References ([`reference_errors`]): the subspace floor (the truth projected onto the
 //!   subspace and reconstructed, Eq. 1) and the model's mean pose.
 
-use crate::kinematics::{JointPositions, Kinematics};
+use crate::kinematics::{JointPositions, Kinematics, wrap_deg};
 use crate::mocap::{Mirror, MocapError, Pose, Skeleton};
 use crate::subspace::MotionSubspace;
 use serde::{Deserialize, Serialize};
@@ -55,11 +55,11 @@ pub fn joint_error_deg(a: &[f64], b: &[f64]) -> f64 {
     if a.is_empty() {
         return 0.0;
     }
-    a.iter().zip(b).map(|(x, y)| wrap(x - y).abs()).sum::<f64>() / a.len() as f64
-}
-
-fn wrap(d: f64) -> f64 {
-    (d + 180.0).rem_euclid(360.0) - 180.0
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| wrap_deg(x - y).abs())
+        .sum::<f64>()
+        / a.len() as f64
 }
 
 /// Mean and population standard deviation (Eqs. 10–11).
@@ -150,8 +150,8 @@ pub fn evaluate(
         mirror.mirror_joints_into(&e.joints, &mut mirrored);
         mir.push(joint_error_deg(&mirrored, &t.joints));
         for k in 0..dofs {
-            per_dof_raw[k] += wrap(e.joints[k] - t.joints[k]).abs();
-            per_dof_mir[k] += wrap(mirrored[k] - t.joints[k]).abs();
+            per_dof_raw[k] += wrap_deg(e.joints[k] - t.joints[k]).abs();
+            per_dof_mir[k] += wrap_deg(mirrored[k] - t.joints[k]).abs();
         }
         rot += rotation_angle(&fk.root_rotation(e), &fk.root_rotation(t));
         let at_origin = |p: &Pose| Pose {

@@ -210,6 +210,21 @@ impl BackgroundModel {
         Ok(())
     }
 
+    /// Segments a frame, then updates the model at its background pixels with learning rate
+    /// `rate` (0: the model stays fixed) — the per-frame step of a video.
+    pub fn segment_and_update(
+        &mut self,
+        frame: &RgbImage,
+        params: &SegmentParams,
+        rate: f64,
+    ) -> Result<Segmentation, SegmentError> {
+        let s = self.segment(frame, params)?;
+        if rate > 0.0 {
+            self.update(frame, &s.mask, rate)?;
+        }
+        Ok(s)
+    }
+
     /// Segments a frame (see the module documentation).
     pub fn segment(
         &self,

@@ -35,6 +35,7 @@
 
 use crate::estimate::{Estimate, EstimateError, EstimateParams, Twins, estimate, pose_space};
 use crate::fitness::{Fitness, FitnessBuffers};
+use crate::kinematics::wrap_deg;
 use crate::optim::OptimError;
 use crate::optim::pose::{PoseSpace, root_of_heading};
 use crate::shape::Observation;
@@ -67,12 +68,6 @@ pub struct TrackParams {
     /// Each frame, also score every `scan_every`-th training pose at the predicted heading and
     /// search around the best of those and the prediction (0: off, the paper).
     pub scan_every: usize,
-    /// Relative margin by which a scanned training pose must beat the prediction.
-    pub scan_margin: f64,
-    /// Weight of the temporal prior: candidates pay `prior_weight ×` their mean squared
-    /// distance to the prediction in step units (0: none, the paper; its search region is
-    /// the only prior there).
-    pub prior_weight: f64,
     /// Scale of the coordinates' step lengths (× their RMS per-frame change).
     pub coord_step: f64,
     /// Step lengths of yaw, pitch and roll in degrees per 1/30 s.
@@ -105,10 +100,8 @@ impl Default for TrackParams {
             shrink: 0.6,
             wide_fraction: 0.0,
             wide_factor: 3.0,
-            prior_weight: 0.0,
             motion_prior: 1.0,
             scan_every: 8,
-            scan_margin: 0.0,
             coord_step: 1.0,
             global_step_deg: [3.0, 1.5, 1.5],
             frame_rate: 30.0,
@@ -437,38 +430,6 @@ impl<'a> Tracker<'a> {
         )
     }
 
-    /// The temporal prior's penalty of a state: `prior_weight ×` the mean squared distance to
-    /// the prediction in units of the step matrix.
-    fn penalty(&self, x: &[f64], prior: &[f64]) -> f64 {
-        if self.params.prior_weight == 0.0 {
-            return 0.0;
-        }
-        let s: f64 = x
-            .iter()
-            .zip(prior)
-            .zip(&self.step)
-            .enumerate()
-            .map(|(k, ((a, b), st))| {
-                let mut d = a - b;
-                if k == 0 {
-                    d = (d + 180.0).rem_euclid(360.0) - 180.0;
-                }
-                let d = d / st.max(1e-9);
-                d * d
-            })
-            .sum();
-        self.params.prior_weight * s / x.len() as f64
-    }
-
-    /// Costs plus the temporal prior's penalty.
-    fn scored(&self, prior: &[f64], fitness: &Fitness, states: &[Vec<f64>]) -> Vec<f64> {
-        let mut c = self.costs(fitness, states);
-        for (c, x) in c.iter_mut().zip(states) {
-            *c += self.penalty(x, prior);
-        }
-        c
-    }
-
     /// Squared joint-space distance of two states' poses.
     fn joint_distance(&self, a: &[f64], b: &[f64]) -> f64 {
         let (ja, jb) = (
@@ -477,7 +438,7 @@ impl<'a> Tracker<'a> {
         );
         let dg: f64 = (0..3)
             .map(|k| {
-                let d = (a[k] - b[k] + 180.0).rem_euclid(360.0) - 180.0;
+                let d = wrap_deg(a[k] - b[k]);
                 d * d
             })
             .sum();
@@ -520,7 +481,6 @@ impl<'a> Tracker<'a> {
         centre: &[f64],
         centre_cost: f64,
         scale: f64,
-        prior: &[f64],
         rng: &mut R,
     ) -> (Vec<f64>, f64, usize) {
         let p = &self.params;
@@ -552,8 +512,7 @@ impl<'a> Tracker<'a> {
             })
             .collect();
         let known = centre_cost.is_finite();
-        let mut costs = self.scored(
-            prior,
+        let mut costs = self.costs(
             fitness,
             &zs.iter()
                 .skip(usize::from(known))
@@ -576,8 +535,7 @@ impl<'a> Tracker<'a> {
                     c
                 })
                 .collect();
-            let cc = self.scored(
-                prior,
+            let cc = self.costs(
                 fitness,
                 &children.iter().map(|z| to_state(z)).collect::<Vec<_>>(),
             );
@@ -599,7 +557,7 @@ impl<'a> Tracker<'a> {
             }
         }
         let recombinant = to_state(&progress);
-        let rc = self.scored(prior, fitness, std::slice::from_ref(&recombinant))[0];
+        let rc = self.costs(fitness, std::slice::from_ref(&recombinant))[0];
         evals += 1;
         if rc <= seen[0].0 {
             (recombinant, rc, evals)
@@ -627,7 +585,7 @@ impl<'a> Tracker<'a> {
             for (k, c) in centre.iter_mut().enumerate() {
                 let mut d = state[k] - prev[k];
                 if k == 0 {
-                    d = (d + 180.0).rem_euclid(360.0) - 180.0;
+                    d = wrap_deg(d);
                 }
                 if k < 3 || p.motion_prior == 0.0 {
                     *c += p.momentum * d;
@@ -642,7 +600,6 @@ impl<'a> Tracker<'a> {
             }
         }
         self.clamp(&mut centre);
-        let prior = centre.clone();
         let (mut cost, mut evals) = (f64::INFINITY, 0);
         if p.scan_every > 0 {
             // Training poses at the predicted heading, to recover from a drifted track.
@@ -654,30 +611,23 @@ impl<'a> Tracker<'a> {
             }
             let c = self.costs(&fitness, &states);
             evals += states.len();
-            let (mut i, mut best) = c
+            let (i, best) = c
                 .iter()
                 .enumerate()
                 .min_by(|a, b| a.1.total_cmp(b.1))
                 .map_or((0, f64::INFINITY), |(i, c)| (i, *c));
-            // A training pose must beat the prediction clearly to replace it.
-            if i != 0 && best > c[0] * (1.0 - p.scan_margin) {
-                i = 0;
-                best = c[0];
-            }
             centre = states.swap_remove(i);
-            cost = best + self.penalty(&centre, &prior);
+            cost = best;
         }
         let mut x = centre;
         let mut scale = 1.0;
         for _ in 0..p.iterations {
-            let (nx, nc, ne) = self.es_iteration(&fitness, &x, cost, scale, &prior, rng);
+            let (nx, nc, ne) = self.es_iteration(&fitness, &x, cost, scale, rng);
             x = nx;
             cost = nc;
             evals += ne;
             scale *= p.shrink;
         }
-        // The frame's cost is the fitness's alone.
-        cost -= self.penalty(&x, &prior);
         // Lost track?
         let mut reinit = false;
         if self.recent.len() >= 3 && p.reinit_factor.is_finite() {

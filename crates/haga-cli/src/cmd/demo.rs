@@ -2,15 +2,14 @@
 //! (another subject) at 30 Hz, side view, noise 1, with the independent renderer, track it,
 //! evaluate it, and print the error beside its reference rows.
 
+use super::Context;
 use super::eval::{report_json, report_text, write_plots};
 use super::track::{
     track_observations, track_params, with_threads, write_overlay, write_track_outputs,
 };
-use super::{Context, write_output};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result};
 use haga::metrics::{evaluate, reference_errors};
-use haga::mocap::Motion;
 use haga::render::{OutlineBuffers, OutlineModel};
 use haga::shape::{Observation, ObserveParams};
 use haga::subspace::{SubspaceParams, TrainingSet};
@@ -85,22 +84,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         },
     )?;
     let frames_dir = args.out.join("frames");
-    std::fs::create_dir_all(&frames_dir)
-        .with_context(|| format!("creating {}", frames_dir.display()))?;
-    for (k, m) in seq.masks.iter().enumerate() {
-        write_output(
-            &frames_dir.join(format!("frame_{:05}.png", k + 1)),
-            &crate::images::png_bytes(m)?,
-        )?;
-    }
-    let truth_cam = Motion {
-        frames: seq.truth_camera.clone(),
-        frame_rate: seq.frame_rate,
-    };
-    write_output(
-        &frames_dir.join("truth_camera.amc"),
-        truth_cam.to_amc_string(&test_skel)?.as_bytes(),
-    )?;
+    super::render::write_sequence(&frames_dir, &test_skel, &seq)?;
     outln!(
         text,
         "2. rendered {} frames of {} at {} Hz (side view, noise 1, independent renderer): {}/",

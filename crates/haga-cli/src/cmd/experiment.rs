@@ -12,6 +12,7 @@ use crate::{Outcome, outln};
 use anyhow::{Context as _, Result, bail};
 use haga::estimate::{EstimateParams, OptimizerKind, Twins, estimate_observed};
 use haga::fitness::{Fitness, FitnessBuffers};
+use haga::kinematics::wrap_deg;
 use haga::metrics::{evaluate, joint_error_deg, mean_std, reference_errors};
 use haga::mocap::{Motion, Skeleton};
 use haga::optim::Trace;
@@ -174,10 +175,6 @@ fn render_view(
     )?)
 }
 
-fn wrap(d: f64) -> f64 {
-    (d + 180.0).rem_euclid(360.0) - 180.0
-}
-
 /// `mean ± std` text.
 fn pm(v: &[f64], digits: usize) -> String {
     let (m, s) = mean_std(v);
@@ -238,6 +235,21 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
                 .flat_map(move |&o| (1..=a.seeds).map(move |s| (i, o, s)))
         })
         .collect();
+    // The fitness of each image's truth (projected onto the subspace), once per image.
+    let fitness = haga::fitness::FitnessParams {
+        cost: a.cost,
+        ..Default::default()
+    };
+    let mut buf = FitnessBuffers::default();
+    let truth_costs: Vec<f64> = images
+        .iter()
+        .map(|(vi, k, obs)| {
+            let truth = &truths[*vi].truth_camera[*k];
+            Fitness::new(&model, obs, fitness)
+                .cost_subspace(truth.root_rotation, &model.project(&truth.joints), &mut buf)
+                .unwrap_or(f64::INFINITY)
+        })
+        .collect();
     let bar = crate::progress::bar(jobs.len() as u64, "estimating");
     let run_job =
         |&(i, opt, seed): &(usize, OptimizerKind, u64)| -> Result<(ImageResult, Trace, Vec<f64>)> {
@@ -248,10 +260,7 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
                 budget: a.budget,
                 pitch_deg: a.tilt,
                 roll_deg: a.tilt,
-                fitness: haga::fitness::FitnessParams {
-                    cost: a.cost,
-                    ..Default::default()
-                },
+                fitness,
                 ..EstimateParams::default()
             };
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(frame_seed(seed, i));
@@ -264,14 +273,7 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
             twins.mirror_joints(&e.joints, &mut mirrored);
             let mir = joint_error_deg(&mirrored, &truth.joints);
             let true_yaw = heading_of_root(truth.root_rotation)[0];
-            let fit = Fitness::new(&model, obs, params.fitness);
-            let truth_cost = fit
-                .cost_subspace(
-                    truth.root_rotation,
-                    &model.project(&truth.joints),
-                    &mut FitnessBuffers::default(),
-                )
-                .unwrap_or(f64::INFINITY);
+            let truth_cost = truth_costs[i];
             bar.inc(1);
             Ok((
                 ImageResult {
@@ -279,7 +281,7 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
                     truth_cost,
                     raw,
                     lr: raw.min(mir),
-                    yaw: wrap(e.heading[0] - true_yaw).abs(),
+                    yaw: wrap_deg(e.heading[0] - true_yaw).abs(),
                     flipped: mir < raw,
                     ms,
                     evaluations: e.evaluations,
@@ -466,7 +468,7 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
                 "| {name} | {:.1} | {:.1} | {:.1} |",
                 truth.joints[d],
                 shown[d],
-                wrap(shown[d] - truth.joints[d]).abs()
+                wrap_deg(shown[d] - truth.joints[d]).abs()
             );
         }
     }

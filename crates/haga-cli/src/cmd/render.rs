@@ -4,10 +4,11 @@ use super::{Context, write_output};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result, bail};
 use haga::mocap::Motion;
+use haga::mocap::Skeleton;
 use haga::render::silhouette::{ViewParams, average_heading};
-use haga::synthetic::{SequenceParams, render_sequence};
+use haga::synthetic::{Sequence, SequenceParams, render_sequence};
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `haga render`.
 #[derive(Debug, clap::Args)]
@@ -75,6 +76,30 @@ pub fn parse_size(s: &str) -> Result<(u32, u32)> {
     Ok((w, h))
 }
 
+/// Writes a rendered sequence into `dir`: `frame_00001.png …`, `truth.amc` (world frame)
+/// and `truth_camera.amc` (camera frame).
+pub fn write_sequence(dir: &Path, skel: &Skeleton, seq: &Sequence) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let bar = crate::progress::bar(seq.masks.len() as u64, "writing");
+    for (k, mask) in seq.masks.iter().enumerate() {
+        let path = dir.join(format!("frame_{:05}.png", k + 1));
+        write_output(&path, &crate::images::png_bytes(mask)?)?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    for (name, frames) in [
+        ("truth.amc", &seq.truth),
+        ("truth_camera.amc", &seq.truth_camera),
+    ] {
+        let m = Motion {
+            frames: frames.clone(),
+            frame_rate: seq.frame_rate,
+        };
+        write_output(&dir.join(name), m.to_amc_string(skel)?.as_bytes())?;
+    }
+    Ok(())
+}
+
 /// Runs `haga render`.
 pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     if args.every == 0 {
@@ -116,25 +141,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     )?;
     let camera = &seq.camera;
     let heading = average_heading(&skel, &seq.truth);
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    let bar = crate::progress::bar(seq.masks.len() as u64, "writing");
-    for (k, mask) in seq.masks.iter().enumerate() {
-        let path = args.out.join(format!("frame_{:05}.png", k + 1));
-        write_output(&path, &crate::images::png_bytes(mask)?)?;
-        bar.inc(1);
-    }
-    bar.finish_and_clear();
-    for (name, frames) in [
-        ("truth.amc", &seq.truth),
-        ("truth_camera.amc", &seq.truth_camera),
-    ] {
-        let m = Motion {
-            frames: frames.clone(),
-            frame_rate: seq.frame_rate,
-        };
-        write_output(&args.out.join(name), m.to_amc_string(&skel)?.as_bytes())?;
-    }
+    write_sequence(&args.out, &skel, &seq)?;
     let indices = &seq.source_frames;
     let poses = &seq.truth;
     let info = json!({

@@ -138,11 +138,8 @@ pub fn run(args: Args) -> Result<Outcome> {
     for path in &rest {
         let frame = read_rgb(path)?;
         let s = model
-            .segment(&frame, &params)
+            .segment_and_update(&frame, &params, args.background.learning_rate)
             .with_context(|| format!("segmenting {}", path.display()))?;
-        if args.background.learning_rate > 0.0 {
-            model.update(&frame, &s.mask, args.background.learning_rate)?;
-        }
         let stem = path
             .file_stem()
             .map_or_else(|| "frame".into(), |s| s.to_string_lossy().into_owned());

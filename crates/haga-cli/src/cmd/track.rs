@@ -296,11 +296,8 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             Some(m) => {
                 let frame = super::segment::read_rgb(&files[k])?;
                 let s = m
-                    .segment(&frame, &seg_params)
+                    .segment_and_update(&frame, &seg_params, rate)
                     .with_context(|| format!("segmenting {}", files[k].display()))?;
-                if rate > 0.0 {
-                    m.update(&frame, &s.mask, rate)?;
-                }
                 haga::shape::Observation::from_mask(&s.mask, &haga::shape::ObserveParams::default())
                     .with_context(|| {
                         format!("{}: no silhouette after segmentation", files[k].display())

@@ -9,7 +9,10 @@
 //! are clamped to the unit cube. Hand-written: the method is a few dozen lines and no crate
 //! implements it.
 
-use super::{CostFunction, Observer, OptimError, OptimResult, Optimizer, Problem, result_of};
+use super::{
+    CostFunction, Observer, OptimError, OptimResult, Optimizer, Problem, check_gene_indices,
+    circular_delta, fold_gene, result_of,
+};
 use rand::{Rng, RngExt};
 
 /// Parameters of [`AnnealedParticleFilter`].
@@ -89,10 +92,10 @@ impl Optimizer for AnnealedParticleFilter {
     ) -> Result<OptimResult, OptimError> {
         let n = problem.require_genes()?;
         let p = &self.params;
+        check_gene_indices(&p.circular, n, "APF circular genes")?;
         if p.layers == 0
             || !(p.survival > 0.0 && p.survival < 1.0)
             || !(p.diffusion > 0.0 && p.diffusion.is_finite())
-            || p.circular.iter().any(|&k| k >= n)
         {
             return Err(OptimError::InvalidParameter(
                 "APF needs layers ≥ 1, 0 < α < 1, diffusion > 0".into(),
@@ -129,11 +132,10 @@ impl Optimizer for AnnealedParticleFilter {
             for (k, s) in spread.iter_mut().enumerate() {
                 let circ = p.circular.contains(&k);
                 let d = |x: &[f64]| {
-                    let v = x[k] - best[k];
                     if circ {
-                        (v + 0.5).rem_euclid(1.0) - 0.5
+                        circular_delta(x[k], best[k])
                     } else {
-                        v
+                        x[k] - best[k]
                     }
                 };
                 let mean: f64 = particles
@@ -170,11 +172,7 @@ impl Optimizer for AnnealedParticleFilter {
             for x in &mut next {
                 for (k, g) in x.iter_mut().enumerate() {
                     let v = *g + p.diffusion * spread[k] * super::standard_normal(rng);
-                    *g = if p.circular.contains(&k) {
-                        v.rem_euclid(1.0)
-                    } else {
-                        v.clamp(0.0, 1.0)
-                    };
+                    *g = fold_gene(v, p.circular.contains(&k));
                 }
             }
             particles = next;

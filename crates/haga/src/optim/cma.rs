@@ -7,7 +7,10 @@
 //! budget is spent, it restarts from a random mean with twice the population (IPOP). The
 //! crate's own RNG is seeded from the caller's RNG, so runs are deterministic per seed.
 
-use super::{CostFunction, Observer, OptimError, OptimResult, Optimizer, Problem, result_of};
+use super::{
+    CostFunction, Observer, OptimError, OptimResult, Optimizer, Problem, check_gene_indices,
+    fold_gene, result_of,
+};
 use rand::{Rng, RngExt};
 
 /// Parameters of [`CmaEs`].
@@ -60,10 +63,9 @@ impl Optimizer for CmaEs {
     ) -> Result<OptimResult, OptimError> {
         let n = problem.require_genes()?;
         let p = &self.params;
-        if !(p.sigma > 0.0 && p.sigma.is_finite()) || p.circular.iter().any(|&k| k >= n) {
-            return Err(OptimError::InvalidParameter(
-                "CMA-ES needs σ > 0 and circular genes inside the problem".into(),
-            ));
+        check_gene_indices(&p.circular, n, "CMA-ES circular genes")?;
+        if !(p.sigma > 0.0 && p.sigma.is_finite()) {
+            return Err(OptimError::InvalidParameter("CMA-ES needs σ > 0".into()));
         }
         let mut population = p.population.unwrap_or(4 + (3.0 * (n as f64).ln()) as usize);
         if population < 2 {
@@ -82,14 +84,11 @@ impl Optimizer for CmaEs {
             let objective = |x: &cmaes::DVector<f64>| -> f64 {
                 let mut outside = 0.0;
                 for (k, g) in genes.iter_mut().enumerate() {
-                    let v = x[k];
-                    *g = if p.circular.contains(&k) {
-                        v.rem_euclid(1.0)
-                    } else {
-                        let c = v.clamp(0.0, 1.0);
-                        outside += (v - c) * (v - c);
-                        c
-                    };
+                    let circular = p.circular.contains(&k);
+                    *g = fold_gene(x[k], circular);
+                    if !circular {
+                        outside += (x[k] - *g) * (x[k] - *g);
+                    }
                 }
                 match problem.cost(&genes) {
                     Some(c) if c.is_finite() => c + p.penalty * outside,

@@ -18,7 +18,10 @@
 //!   spent; a domain never gets narrower than `min_width`.
 
 use super::aga::{AgaParams, Archive, Domain, anneal_run};
-use super::{CostFunction, Observer, OptimError, OptimResult, Optimizer, Problem, result_of};
+use super::{
+    CostFunction, Observer, OptimError, OptimResult, Optimizer, Problem, check_gene_indices,
+    circular_delta, fold_gene, result_of,
+};
 use rand::{Rng, RngExt};
 
 /// Parameters of [`Haga`].
@@ -75,8 +78,8 @@ fn circular_stats(v: &[f64]) -> (f64, f64) {
     let mean = (s.atan2(c) / std::f64::consts::TAU).rem_euclid(1.0);
     let var = v
         .iter()
-        .map(|x| {
-            let d = (x - mean + 0.5).rem_euclid(1.0) - 0.5;
+        .map(|&x| {
+            let d = circular_delta(x, mean);
             d * d
         })
         .sum::<f64>()
@@ -97,10 +100,12 @@ impl<F: CostFunction> CostFunction for Wrapped<'_, F> {
     }
     fn cost(&mut self, genes: &[f64]) -> f64 {
         self.buf.clear();
-        self.buf.extend(genes.iter().map(|g| g.clamp(0.0, 1.0)));
-        for &k in self.circular {
-            self.buf[k] = genes[k].rem_euclid(1.0);
-        }
+        self.buf.extend(
+            genes
+                .iter()
+                .enumerate()
+                .map(|(k, &g)| fold_gene(g, self.circular.contains(&k))),
+        );
         self.inner.cost(&self.buf)
     }
 }
@@ -124,14 +129,11 @@ impl Optimizer for Haga {
                 "HAGA needs N ≥ 1 and c > 0".into(),
             ));
         }
-        if p.first_round_free
-            .iter()
-            .chain(&p.circular)
-            .any(|&k| k >= n)
-            || p.first_round_bases.iter().any(|b| b.len() != n)
-        {
+        check_gene_indices(&p.first_round_free, n, "HAGA first-round genes")?;
+        check_gene_indices(&p.circular, n, "HAGA circular genes")?;
+        if p.first_round_bases.iter().any(|b| b.len() != n) {
             return Err(OptimError::InvalidParameter(format!(
-                "gene indices and bases must fit {n} genes"
+                "HAGA first-round bases must have {n} genes"
             )));
         }
         let is_circ = |k: usize| p.circular.contains(&k);

@@ -82,7 +82,8 @@ impl<F: CostFunction> Problem<F> {
         self.evaluations >= self.budget
     }
 
-    /// Evaluates `genes` (clamped into [0, 1]); `None` once the budget is used up.
+    /// Evaluates `genes` as given (optimizers keep them in the unit cube, see
+    /// [`fold_gene`]); `None` once the budget is used up.
     pub fn cost(&mut self, genes: &[f64]) -> Option<f64> {
         if self.exhausted() {
             return None;
@@ -194,6 +195,32 @@ fn result_of<F: CostFunction>(problem: &Problem<F>) -> OptimResult {
     }
 }
 
+/// Folds a gene into the unit cube: a circular gene (yaw) wraps into [0, 1), any other is
+/// clamped to [0, 1]. Every optimizer keeps its points in the cube this way.
+pub fn fold_gene(v: f64, circular: bool) -> f64 {
+    if circular {
+        v.rem_euclid(1.0)
+    } else {
+        v.clamp(0.0, 1.0)
+    }
+}
+
+/// The signed difference `a − b` of two circular genes, wrapped into [−0.5, 0.5).
+pub fn circular_delta(a: f64, b: f64) -> f64 {
+    (a - b + 0.5).rem_euclid(1.0) - 0.5
+}
+
+/// [`OptimError::InvalidParameter`] unless every gene index is below `n`.
+fn check_gene_indices(indices: &[usize], n: usize, what: &str) -> Result<(), OptimError> {
+    if indices.iter().all(|&k| k < n) {
+        Ok(())
+    } else {
+        Err(OptimError::InvalidParameter(format!(
+            "{what}: gene indices must be below {n}"
+        )))
+    }
+}
+
 /// A standard normal draw by Box–Muller from two uniforms of `rng` (explicit RNG; one
 /// function so every optimizer draws normals the same way).
 pub fn standard_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
@@ -261,6 +288,18 @@ pub(crate) mod tests {
                 .map(|i| 0.2 + 0.6 * ((i * 7 % 10) as f64 / 10.0))
                 .collect(),
         }
+    }
+
+    #[test]
+    fn genes_fold_into_the_cube() {
+        assert_eq!(fold_gene(1.25, true), 0.25);
+        assert_eq!(fold_gene(-0.25, true), 0.75);
+        assert_eq!(fold_gene(1.25, false), 1.0);
+        assert_eq!(fold_gene(-0.25, false), 0.0);
+        assert!((circular_delta(0.95, 0.05) + 0.1).abs() < 1e-12);
+        assert!((circular_delta(0.05, 0.95) - 0.1).abs() < 1e-12);
+        assert!(check_gene_indices(&[0, 3], 4, "t").is_ok());
+        assert!(check_gene_indices(&[4], 4, "t").is_err());
     }
 
     #[test]
