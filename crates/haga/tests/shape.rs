@@ -74,6 +74,24 @@ fn fast_chi2_and_pruned_cost_equal_the_plain_formula() {
 }
 
 proptest! {
+    /// The pruned Eq. (3) equals the brute-force row minima for any set sizes (including the
+    /// tiny ones where the first-tried window covers every candidate) and any shapes.
+    #[test]
+    fn pruned_cost_equals_brute_force(
+        q in proptest::collection::vec((0.0f64..100.0, 0.0f64..100.0), 2..60),
+        c in proptest::collection::vec((0.0f64..100.0, 0.0f64..100.0), 2..60),
+    ) {
+        let q: Vec<[f64; 2]> = q.into_iter().map(|(x, y)| [x, y]).collect();
+        let c: Vec<[f64; 2]> = c.into_iter().map(|(x, y)| [x, y]).collect();
+        let (dq, dc) = (describe(&q), describe(&c));
+        let m = cost_matrix(&dq, &dc);
+        let brute: f64 = (0..dq.len)
+            .map(|j| (0..dc.len).map(|u| m[j * dc.len + u]).fold(f64::INFINITY, f64::min))
+            .sum();
+        let fast = matching_cost(&dq, &dc, CostKind::Paper);
+        prop_assert!((fast - brute).abs() < 1e-4 * (1.0 + brute), "{} vs {}", fast, brute);
+    }
+
     #[test]
     fn chi2_is_symmetric_and_non_negative(
         a in proptest::collection::vec(0.0f32..1.0, 64),

@@ -10,11 +10,16 @@
 //!   so points nearer than 1/8 share the innermost bin and points at 2 or beyond are not
 //!   counted — Belongie's convention.
 //! * Bin index = radial bin × `angular` + angular bin; each histogram is normalised to sum 1
-//!   (an empty one stays all zero). Rows are padded to a multiple of 8 floats with zeros.
+//!   (an empty one stays all zero). Rows are padded with zeros to a multiple of 8 floats,
+//!   with at least one padding float (see below).
 //! * No atan2 or log per pair when `angular` is 12: radial bins compare squared distances
-//!   with squared edges, angular bins compare `|dy|` with `tan 30°·|dx|` and `tan 60°·|dx|`
-//!   per quadrant (the same bins as atan2 up to rounding at the bin borders). Each unordered
+//!   with squared edges, angular bins test the sign of cross products with the sector
+//!   borders (the same bins as atan2 up to rounding at the bin borders). Each unordered
 //!   pair is visited once: the reverse vector falls in the opposite angular bin.
+//! * Speed: the pair loop is branch-free. A pair's bin code is computed for a whole row of
+//!   pairs at a time (coordinates as plain arrays), pairs beyond the outer edge are counted
+//!   in the first padding float, which is cleared at the end, and the counts are scattered
+//!   in a second loop.
 
 use super::ShapeError;
 
@@ -55,11 +60,23 @@ pub struct Descriptors {
     pub data: Vec<f32>,
     /// The mean pair distance the set was normalised by.
     pub mean_distance: f64,
-    /// Pair vectors (working memory).
-    scratch: Vec<[f64; 3]>,
+    /// Coordinates and per-pair bin codes (working memory).
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    xs32: Vec<f32>,
+    ys32: Vec<f32>,
+    codes32: Vec<u32>,
     /// Per histogram, its sums over each angular sector, padded to 16 floats: a cheap lower
     /// bound for χ² (see [`super::cost`]).
     pub sectors: Vec<f32>,
+    /// The same sector sums transposed: sector `b` of every histogram at
+    /// `b × sector_stride_t + i` (rows padded to a multiple of 8 with zeros), so a query
+    /// can bound its χ² to all candidates at once.
+    pub sectors_t: Vec<f32>,
+    /// Histograms per row of [`Descriptors::sectors_t`] (`len` rounded up to 8).
+    pub sector_stride_t: usize,
+    /// Sectors in use (`min(angular, 16)`).
+    pub sector_bins: usize,
 }
 
 /// Floats per row of [`Descriptors::sectors`].
@@ -69,6 +86,11 @@ impl Descriptors {
     /// Histogram `i`.
     pub fn row(&self, i: usize) -> &[f32] {
         &self.data[i * self.stride..(i + 1) * self.stride]
+    }
+
+    /// Sector `b` of every histogram (padded to [`Descriptors::sector_stride_t`]).
+    pub fn sector_column(&self, b: usize) -> &[f32] {
+        &self.sectors_t[b * self.sector_stride_t..(b + 1) * self.sector_stride_t]
     }
 
     /// Angular-sector sums of histogram `i` (16 floats; bins of sectors beyond 16 are folded
@@ -135,27 +157,42 @@ impl ShapeContextParams {
             return Err(ShapeError::TooFewPoints(n));
         }
         let bins = self.angular * self.radial;
-        let stride = bins.div_ceil(8) * 8;
+        // One padding float at least: bin `bins` is where pairs beyond the outer edge are
+        // counted (branch-free), and it is cleared afterwards.
+        let stride = (bins + 1).div_ceil(8) * 8;
         out.len = n;
         out.stride = stride;
         out.bins = bins;
         out.data.clear();
         out.data.resize(n * stride, 0.0);
-        // Pair vectors once; the mean pair distance from them.
+        // Coordinates as two plain arrays (structure of arrays, so the pair loops vectorise).
+        let (xs, ys) = (&mut out.xs, &mut out.ys);
+        xs.clear();
+        ys.clear();
+        xs.extend(points.iter().map(|p| p[0]));
+        ys.extend(points.iter().map(|p| p[1]));
+        let (xs, ys): (&[f64], &[f64]) = (xs, ys);
+        // The mean pair distance, with four accumulators.
         let pairs = n * (n - 1) / 2;
-        let scratch = &mut out.scratch;
-        scratch.clear();
-        scratch.reserve(pairs);
-        let mut sum = 0.0;
+        let mut acc = [0f64; 4];
         for i in 0..n {
-            for j in i + 1..n {
-                let (dx, dy) = (points[j][0] - points[i][0], points[j][1] - points[i][1]);
-                let d2 = dx * dx + dy * dy;
-                sum += d2.sqrt();
-                scratch.push([dx, dy, d2]);
+            let (xi, yi) = (xs[i], ys[i]);
+            let (xr, yr) = (&xs[i + 1..], &ys[i + 1..]);
+            let mut cx = xr.chunks_exact(4);
+            let mut cy = yr.chunks_exact(4);
+            for (a, b) in cx.by_ref().zip(cy.by_ref()) {
+                for k in 0..4 {
+                    let (dx, dy) = (a[k] - xi, b[k] - yi);
+                    acc[k] += (dx * dx + dy * dy).sqrt();
+                }
+            }
+            for (a, b) in cx.remainder().iter().zip(cy.remainder()) {
+                let (dx, dy) = (a - xi, b - yi);
+                acc[0] += (dx * dx + dy * dy).sqrt();
             }
         }
-        let mean = sum / pairs as f64;
+        let mean = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+        let mean = mean / pairs as f64;
         out.mean_distance = mean;
         let scale = if mean > 0.0 { mean } else { 1.0 };
         // Squared edges in the set's own units; bin k is [edge_{k−1}, edge_k).
@@ -165,98 +202,186 @@ impl ShapeContextParams {
             .map(|e| (e * scale) * (e * scale))
             .collect();
         let outer2 = edges2[self.radial - 1];
-        let fast = self.angular == 12;
-        let (t30, t60) = (30f64.to_radians().tan(), 60f64.to_radians().tan());
-        let a = self.angular;
-        let half = a / 2;
-        let even = a.is_multiple_of(2);
-        let mut k = 0;
-        // Plain slices, so the loop keeps pointers in registers.
-        let scratch: &[[f64; 3]] = &out.scratch;
-        let data: &mut [f32] = &mut out.data;
         let inner_edges = &edges2[..self.radial - 1];
-        for i in 0..n {
-            for j in i + 1..n {
-                let [dx, dy, d2] = scratch[k];
-                k += 1;
-                if d2 >= outer2 {
-                    continue;
+        let a = self.angular;
+        let data: &mut [f32] = &mut out.data;
+        if a == 12 && self.radial == 5 {
+            // The paper's bins: single precision, branch-free and vectorised; a row's codes
+            // first, then the counts.
+            let (x32, y32) = (&mut out.xs32, &mut out.ys32);
+            x32.clear();
+            y32.clear();
+            x32.extend(xs.iter().map(|&v| v as f32));
+            y32.extend(ys.iter().map(|&v| v as f32));
+            let e = [
+                inner_edges[0] as f32,
+                inner_edges[1] as f32,
+                inner_edges[2] as f32,
+                inner_edges[3] as f32,
+            ];
+            let codes = &mut out.codes32;
+            codes.clear();
+            codes.resize(n, 0);
+            for i in 0..n {
+                let m = n - i - 1;
+                let row = &mut codes[..m];
+                codes_paper(
+                    x32[i],
+                    y32[i],
+                    &x32[i + 1..],
+                    &y32[i + 1..],
+                    e,
+                    outer2 as f32,
+                    row,
+                );
+                let row_i = i * stride;
+                for (j, &code) in (i + 1..n).zip(row.iter()) {
+                    let code = code as usize;
+                    data[row_i + code] += 1.0;
+                    data[j * stride + usize::from(OPPOSITE_PAPER[code])] += 1.0;
                 }
-                let rb: usize = inner_edges.iter().map(|&e| usize::from(d2 >= e)).sum();
-                let ab = if fast {
-                    angular_bin_12(dx, dy, t30, t60)
-                } else {
-                    let th = dy.atan2(dx).rem_euclid(std::f64::consts::TAU);
-                    ((th / std::f64::consts::TAU * a as f64) as usize).min(a - 1)
-                };
-                data[i * stride + rb * a + ab] += 1.0;
-                // The reverse vector: the opposite angular bin (exact for even counts).
-                let back = if even {
-                    (ab + half) % a
-                } else {
-                    let th = (-dy).atan2(-dx).rem_euclid(std::f64::consts::TAU);
-                    ((th / std::f64::consts::TAU * a as f64) as usize).min(a - 1)
-                };
-                data[j * stride + rb * a + back] += 1.0;
             }
+        } else {
+            // Any other bin counts: double precision, atan2 per pair.
+            let even = a.is_multiple_of(2);
+            for i in 0..n {
+                let (xi, yi) = (xs[i], ys[i]);
+                for j in i + 1..n {
+                    let (dx, dy) = (xs[j] - xi, ys[j] - yi);
+                    let d2 = dx * dx + dy * dy;
+                    if d2 >= outer2 {
+                        continue;
+                    }
+                    let rb: usize = inner_edges.iter().map(|&e| usize::from(d2 >= e)).sum();
+                    data[i * stride + rb * a + angular_bin_atan2(dx, dy, a)] += 1.0;
+                    // The reverse vector: the opposite angular bin (exact for even counts).
+                    let back = if even {
+                        (angular_bin_atan2(dx, dy, a) + a / 2) % a
+                    } else {
+                        angular_bin_atan2(-dx, -dy, a)
+                    };
+                    data[j * stride + rb * a + back] += 1.0;
+                }
+            }
+        }
+        for i in 0..n {
+            data[i * stride + bins] = 0.0;
         }
         out.sectors.clear();
         out.sectors.resize(n * SECTOR_STRIDE, 0.0);
         for i in 0..n {
             let row = &mut out.data[i * stride..(i + 1) * stride];
-            let total: f32 = row.iter().sum();
+            // Integer counts: any summation order is exact.
+            let total: f32 = row
+                .chunks_exact(8)
+                .fold([0f32; 8], |mut acc, c| {
+                    acc.iter_mut().zip(c).for_each(|(s, v)| *s += v);
+                    acc
+                })
+                .iter()
+                .sum();
             if total > 0.0 {
                 let inv = 1.0 / total;
                 row.iter_mut().for_each(|v| *v *= inv);
             }
             let sec = &mut out.sectors[i * SECTOR_STRIDE..(i + 1) * SECTOR_STRIDE];
-            for (b, &v) in row[..bins].iter().enumerate() {
-                sec[(b % a) % SECTOR_STRIDE] += v;
+            for ring in row[..bins].chunks_exact(a) {
+                for (b, &v) in ring.iter().enumerate() {
+                    sec[b % SECTOR_STRIDE] += v;
+                }
+            }
+        }
+        let sb = a.min(SECTOR_STRIDE);
+        let st = n.div_ceil(8) * 8;
+        out.sector_bins = sb;
+        out.sector_stride_t = st;
+        out.sectors_t.clear();
+        out.sectors_t.resize(sb * st, 0.0);
+        for i in 0..n {
+            for b in 0..sb {
+                out.sectors_t[b * st + i] = out.sectors[i * SECTOR_STRIDE + b];
             }
         }
         Ok(())
     }
 }
 
-/// The 30° sector of (dx, dy), measured from +x towards +y, without atan2: the quadrant
-/// ([0°, 90°) holds dx > 0, dy ≥ 0, and so on turning), then the vector turned into the first
-/// quadrant is compared with tan 30° and tan 60°. Axis directions fall exactly where atan2
-/// puts them; (0, 0) gives bin 0 like atan2(0, 0).
+/// The bin of the reverse vector for the paper's 12 × 5 bins: the opposite angular bin in
+/// the same ring; the discard bin (60) and the padding map to themselves.
+const OPPOSITE_PAPER: [u8; 64] = {
+    let mut t = [0u8; 64];
+    let mut c = 0;
+    while c < 64 {
+        t[c] = if c < 60 {
+            ((c / 12) * 12 + (c % 12 + 6) % 12) as u8
+        } else {
+            c as u8
+        };
+        c += 1;
+    }
+    t
+};
+
+/// Bin codes of the vectors from (xi, yi) to each (xr[k], yr[k]) for the paper's 12 angular
+/// × 5 radial bins: radial bin × 12 + angular bin, or 60 at or beyond the outer edge.
+/// `edges2` are the squared inner edges.
+///
+/// The 30° sector of (dx, dy), measured from +x towards +y as atan2 bins it, without atan2
+/// or branches (selects, so the loop vectorises): first the half plane (`θ ∈ [0°, 180°)`
+/// holds dy > 0 and the +x axis), then the vector turned by 180° into the upper half is tested
+/// against the sector borders at 30°, 60°, 90°, 120° and 150° by the sign of a cross product
+/// (for angles in [0°, 180°), `θ ≥ φ ⇔ sin(θ − φ) ≥ 0 ⇔ cos φ·y − sin φ·x ≥ 0`). Axis
+/// directions fall where atan2 puts them; (0, 0) gives bin 0 like atan2(0, 0).
+fn codes_paper(
+    xi: f32,
+    yi: f32,
+    xr: &[f32],
+    yr: &[f32],
+    edges2: [f32; 4],
+    outer2: f32,
+    out: &mut [u32],
+) {
+    const S30: f32 = 0.5;
+    const C30: f32 = 0.866_025_4;
+    for ((&x, &y), c) in xr.iter().zip(yr).zip(out.iter_mut()) {
+        let (dx, dy) = (x - xi, y - yi);
+        let d2 = dx * dx + dy * dy;
+        let rb = u32::from(d2 >= edges2[0])
+            + u32::from(d2 >= edges2[1])
+            + u32::from(d2 >= edges2[2])
+            + u32::from(d2 >= edges2[3]);
+        let lower = (dy < 0.0) | ((dy == 0.0) & (dx < 0.0));
+        let s = if lower { -1.0 } else { 1.0 };
+        let (x, y) = (s * dx, s * dy);
+        let k = u32::from(C30 * y - S30 * x >= 0.0)
+            + u32::from(S30 * y - C30 * x >= 0.0)
+            + u32::from(-x >= 0.0)
+            + u32::from(-S30 * y - C30 * x >= 0.0)
+            + u32::from(-C30 * y - S30 * x >= 0.0);
+        let zero = (x == 0.0) & (y == 0.0);
+        let ab = (6 * u32::from(lower) + k) * u32::from(!zero);
+        *c = if d2 >= outer2 { 60 } else { rb * 12 + ab };
+    }
+}
+
+/// The bin of (dx, dy) among `a` equal angular bins, by atan2 (any bin count).
 #[inline]
-fn angular_bin_12(dx: f64, dy: f64, t30: f64, t60: f64) -> usize {
-    // Quadrant from the signs, with the axes where atan2 puts them: +x → Q0, +y → Q1,
-    // −x → Q2, −y → Q3 (branch-free: a 16-entry table on four sign bits).
-    const Q: [u8; 16] = {
-        let mut t = [0u8; 16];
-        // bits: 1 = dx > 0, 2 = dy > 0, 4 = dx < 0, 8 = dy < 0
-        t[1] = 0; // +x axis
-        t[1 | 2] = 0;
-        t[2] = 1; // +y axis
-        t[4 | 2] = 1;
-        t[4] = 2; // −x axis
-        t[4 | 8] = 2;
-        t[8] = 3; // −y axis
-        t[1 | 8] = 3;
-        t
-    };
-    let idx = usize::from(dx > 0.0)
-        | usize::from(dy > 0.0) << 1
-        | usize::from(dx < 0.0) << 2
-        | usize::from(dy < 0.0) << 3;
-    let q = usize::from(Q[idx]);
-    let (ax, ay) = (dx.abs(), dy.abs());
-    // Turned into the first quadrant: odd quadrants swap the roles of x and y.
-    let odd = q & 1 == 1;
-    let x = if odd { ay } else { ax };
-    let y = if odd { ax } else { ay };
-    let bin = 3 * q + usize::from(y >= t30 * x) + usize::from(y >= t60 * x);
-    // (0, 0): atan2 gives 0.
-    bin * usize::from(idx != 0)
+fn angular_bin_atan2(dx: f64, dy: f64, a: usize) -> usize {
+    let th = dy.atan2(dx).rem_euclid(std::f64::consts::TAU);
+    ((th / std::f64::consts::TAU * a as f64) as usize).min(a - 1)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The angular bin of the paper's fast path (no radial edge is reached).
+    fn angular_bin_12(dx: f64, dy: f64) -> u32 {
+        let mut c = [0u32];
+        let inf = f32::INFINITY;
+        codes_paper(0.0, 0.0, &[dx as f32], &[dy as f32], [inf; 4], inf, &mut c);
+        c[0]
+    }
 
     #[test]
     fn fast_angular_bins_equal_atan2() {
@@ -265,9 +390,54 @@ mod tests {
             let (dx, dy) = (th.cos() * 3.0, th.sin() * 3.0);
             let want =
                 ((dy.atan2(dx).rem_euclid(std::f64::consts::TAU)) / (30f64.to_radians())) as usize;
-            let t30 = 30f64.to_radians().tan();
-            let t60 = 60f64.to_radians().tan();
-            assert_eq!(angular_bin_12(dx, dy, t30, t60), want.min(11), "θ = {th}");
+            assert_eq!(angular_bin_12(dx, dy), want.min(11) as u32, "θ = {th}");
+        }
+    }
+
+    #[test]
+    fn other_bin_counts_agree_with_atan2() {
+        let pts: Vec<[f64; 2]> = (0..50)
+            .map(|i| {
+                let t = i as f64 * 0.41;
+                [t.cos() * (2.0 + (5.0 * t).sin()), t.sin() * 1.3]
+            })
+            .collect();
+        for (angular, radial) in [(8, 5), (9, 4), (12, 6)] {
+            let p = ShapeContextParams {
+                angular,
+                radial,
+                ..ShapeContextParams::default()
+            };
+            let mut d = Descriptors::default();
+            p.compute(&pts, &mut d).unwrap();
+            let edges = p.radial_edges();
+            let bins = angular * radial;
+            for i in 0..pts.len() {
+                let mut want = vec![0f32; bins];
+                for j in 0..pts.len() {
+                    let (dx, dy) = (pts[j][0] - pts[i][0], pts[j][1] - pts[i][1]);
+                    let r = (dx * dx + dy * dy).sqrt() / d.mean_distance;
+                    if i == j || r >= p.r_outer {
+                        continue;
+                    }
+                    let rb = edges.iter().position(|&e| r < e).unwrap();
+                    let th = dy.atan2(dx).rem_euclid(std::f64::consts::TAU);
+                    let ab =
+                        ((th / std::f64::consts::TAU * angular as f64) as usize).min(angular - 1);
+                    want[rb * angular + ab] += 1.0;
+                }
+                let s: f32 = want.iter().sum();
+                for (b, w) in want.iter().enumerate() {
+                    assert!(
+                        (d.row(i)[b] - w / s).abs() < 1e-6,
+                        "{angular}×{radial} point {i} bin {b}"
+                    );
+                }
+                assert!(
+                    d.row(i)[bins..].iter().all(|&v| v == 0.0),
+                    "padding must stay zero"
+                );
+            }
         }
     }
 
@@ -316,7 +486,6 @@ mod tests {
             assert!((x - y).abs() < 1e-6);
         }
         // Axis directions and coincident points, as atan2 bins them.
-        let (t30, t60) = (30f64.to_radians().tan(), 60f64.to_radians().tan());
         for (dx, dy, want) in [
             (1.0, 0.0, 0),
             (0.0, 1.0, 3),
@@ -324,7 +493,7 @@ mod tests {
             (0.0, -1.0, 9),
             (0.0, 0.0, 0),
         ] {
-            assert_eq!(angular_bin_12(dx, dy, t30, t60), want, "({dx}, {dy})");
+            assert_eq!(angular_bin_12(dx, dy), want, "({dx}, {dy})");
         }
         b.data.clear();
     }

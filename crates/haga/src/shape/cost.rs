@@ -6,11 +6,18 @@
 //!
 //! Speed: rows are padded to a multiple of 8 floats and summed with 8 independent
 //! accumulators, branch-free (`d² / (s + ε)`, exact for empty bins where d = s = 0). Because
-//! Eq. (3) needs only each query row's minimum, a candidate is skipped when the cheap lower
-//! bound `χ² ≥ L1² / 4` (Cauchy–Schwarz, for histograms summing to at most 1) already
-//! exceeds the row's best — checked first on the 12 angular-sector sums (L1 of sums ≤ L1),
-//! then on the full rows — and each row starts from the previous row's best candidate
-//! (neighbouring boundary points match neighbouring model points).
+//! Eq. (3) needs only each query row's minimum, most candidates are ruled out by lower
+//! bounds instead of being scored:
+//! * each row first scores the successor of the previous row's best candidate and its two
+//!   neighbours (neighbouring boundary points match neighbouring model points), which makes
+//!   the row's best small early;
+//! * then, for all candidates at once (vectorised across candidates on a transposed copy of
+//!   the sums), the χ² of the 12 angular-sector sums: merging bins never increases χ²;
+//! * then the full L1 distance, since `χ² ≥ L1² / 4` (Cauchy–Schwarz, for histograms
+//!   summing to at most 1);
+//! * and only then χ², which stops early once a partial sum reaches the row's best.
+//!
+//! All bounds are exact, so the cost equals the plain Eq. (3) (up to float rounding).
 
 use super::context::Descriptors;
 
@@ -111,40 +118,69 @@ pub fn matching_cost(query: &Descriptors, candidate: &Descriptors, kind: CostKin
     }
 }
 
+/// Candidates whose sector bounds are computed together.
+const BLOCK: usize = 128;
+
 /// Eq. (3) with pruning: Σ_j min_u χ²(q_j, m_u).
 pub fn paper_cost(query: &Descriptors, candidate: &Descriptors) -> f64 {
     debug_assert_eq!(query.stride, candidate.stride);
-    if candidate.len == 0 {
+    let m = candidate.len;
+    if m == 0 {
         return f64::INFINITY;
     }
+    // Candidates tried first for each row: the successor of the previous row's best and its
+    // two neighbours (boundary points advance together along both contours).
+    let window = [m - 1, 0, 1];
     let mut total = 0.0f64;
     let mut start = 0usize;
     for j in 0..query.len {
         let q = query.row(j);
+        let mut best = f32::INFINITY;
         let mut best_u = start;
-        let mut best = chi2_fast(q, candidate.row(start));
-        let qs = query.sector_row(j);
-        for u in 0..candidate.len {
-            if u == start {
-                continue;
-            }
-            // Sector sums first (16 floats), then the full L1: both bound χ² from below.
-            let coarse = l1(qs, candidate.sector_row(u));
-            if coarse * coarse * 0.25 >= best {
-                continue;
-            }
-            let c = candidate.row(u);
-            let bound = l1(q, c);
-            if bound * bound * 0.25 >= best {
-                continue;
-            }
-            let v = chi2_bounded(q, c, best);
+        let tried = window.map(|o| (start + o) % m);
+        for &u in tried.iter().take(m.min(3)) {
+            let v = chi2_fast(q, candidate.row(u));
             if v < best {
                 best = v;
                 best_u = u;
             }
         }
-        start = best_u;
+        // χ² ≥ L1²/4, so L1 ≥ 2√best proves a candidate cannot beat the best.
+        let mut limit = 2.0 * best.sqrt();
+        let qs = query.sector_row(j);
+        // Candidates in blocks: the sector-sum L1 of the whole block at once (transposed
+        // sums, vectorised across candidates), then the full L1, then χ² with early exit.
+        let mut lower = [0f32; BLOCK];
+        for b0 in (0..m).step_by(BLOCK) {
+            let len = BLOCK.min(m - b0);
+            let lanes = len.div_ceil(8) * 8;
+            let lower = &mut lower[..lanes];
+            lower.fill(0.0);
+            for (s, &qv) in qs.iter().enumerate().take(candidate.sector_bins) {
+                let col = &candidate.sector_column(s)[b0..b0 + lanes];
+                for (l, &cv) in lower.iter_mut().zip(col) {
+                    let d = qv - cv;
+                    *l += d * d / (qv + cv + 1e-30);
+                }
+            }
+            for (k, &bound) in lower.iter().enumerate().take(len) {
+                let u = b0 + k;
+                if 0.5 * bound >= best || (m > 3 && tried.contains(&u)) {
+                    continue;
+                }
+                let c = candidate.row(u);
+                if l1(q, c) >= limit {
+                    continue;
+                }
+                let v = chi2_bounded(q, c, best);
+                if v < best {
+                    best = v;
+                    best_u = u;
+                    limit = 2.0 * best.sqrt();
+                }
+            }
+        }
+        start = (best_u + 1) % m;
         total += f64::from(best);
     }
     total
