@@ -66,6 +66,31 @@ fn estimate_track_and_eval_work_end_to_end() {
     }
     let a = std::fs::read(d.join("t1/track.amc")).unwrap();
     assert_eq!(a, std::fs::read(d.join("t2/track.amc")).unwrap());
+    // Competing hypotheses: every frame is still tracked, and the probe frames carry the
+    // work of all of them.
+    let evals = |out: &str| -> f64 {
+        let s: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join(out).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(s["frames"], 10);
+        s["evaluations_per_frame"].as_f64().unwrap()
+    };
+    for (h, out) in [("1", "h1"), ("3", "h3")] {
+        haga()
+            .arg("track")
+            .arg("--model")
+            .arg(d.join("walk.json"))
+            .arg("--frames")
+            .arg(d.join("frames"))
+            .arg("--out")
+            .arg(d.join(out))
+            .args(["--init-budget", "600", "--no-overlays", "--hypotheses", h])
+            .args(["--probe-frames", "3"])
+            .assert()
+            .success();
+    }
+    assert!(evals("h3") > evals("h1") + 2.0 * 600.0 / 10.0);
     for f in [
         "track.bvh",
         "track.csv",

@@ -33,7 +33,9 @@ use crate::optim::{
 use crate::shape::Observation;
 use crate::subspace::MotionSubspace;
 use nalgebra::Matrix3;
-use rand::Rng;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
 
 /// Which optimizer searches the pose.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -219,22 +221,46 @@ pub fn run_optimizer<F: crate::optim::CostFunction, R: Rng + ?Sized>(
 }
 
 /// Estimates the pose in one observation (see the module documentation).
+///
+/// A single run draws from `rng` itself. Several restarts run in parallel (rayon), each
+/// with its own generator seeded in order from `rng`, so the result does not depend on the
+/// thread count and equals [`estimate_observed`]'s, which runs them one after the other.
 pub fn estimate<R: Rng + ?Sized>(
     subspace: &MotionSubspace,
     observation: &Observation,
     params: &EstimateParams,
     rng: &mut R,
 ) -> Result<Estimate, EstimateError> {
-    estimate_observed(
-        subspace,
-        observation,
-        params,
-        rng,
-        &mut crate::optim::NoObserver,
-    )
+    if params.restarts <= 1 {
+        return estimate_observed(
+            subspace,
+            observation,
+            params,
+            rng,
+            &mut crate::optim::NoObserver,
+        );
+    }
+    let (space, fitness, seeds) = restart_setup(subspace, observation, params, rng)?;
+    let results: Vec<Result<OptimResult, OptimError>> = seeds
+        .par_iter()
+        .enumerate()
+        .map(|(run, &seed)| {
+            restart(
+                subspace,
+                &space,
+                &fitness,
+                params,
+                run,
+                &mut Xoshiro256PlusPlus::seed_from_u64(seed),
+                &mut crate::optim::NoObserver,
+            )
+        })
+        .collect();
+    best_of_restarts(subspace, &space, results)
 }
 
-/// [`estimate`] with an observer of the optimizer's rounds.
+/// [`estimate`] with an observer of the optimizer's rounds (the restarts run one after the
+/// other, with the same generators as [`estimate`]'s, so the result is the same).
 pub fn estimate_observed<R: Rng + ?Sized>(
     subspace: &MotionSubspace,
     observation: &Observation,
@@ -242,26 +268,80 @@ pub fn estimate_observed<R: Rng + ?Sized>(
     rng: &mut R,
     observer: &mut dyn Observer,
 ) -> Result<Estimate, EstimateError> {
+    let (space, fitness, seeds) = restart_setup(subspace, observation, params, rng)?;
+    let results = if seeds.is_empty() {
+        vec![restart(
+            subspace, &space, &fitness, params, 0, rng, observer,
+        )]
+    } else {
+        seeds
+            .iter()
+            .enumerate()
+            .map(|(run, &seed)| {
+                let mut r = Xoshiro256PlusPlus::seed_from_u64(seed);
+                restart(subspace, &space, &fitness, params, run, &mut r, observer)
+            })
+            .collect()
+    };
+    best_of_restarts(subspace, &space, results)
+}
+
+/// The search space, the fitness and one generator seed per restart (none for a single
+/// run, which draws from `rng` itself).
+fn restart_setup<'a, R: Rng + ?Sized>(
+    subspace: &'a MotionSubspace,
+    observation: &'a Observation,
+    params: &EstimateParams,
+    rng: &mut R,
+) -> Result<(PoseSpace, Fitness<'a>, Vec<u64>), EstimateError> {
     let runs = params.restarts.max(1);
     if params.budget < runs {
         return Err(EstimateError::NoBudget);
     }
     let space = pose_space(subspace, params);
     let fitness = Fitness::new(subspace, observation, params.fitness);
+    let seeds = if runs > 1 {
+        (0..runs).map(|_| rng.next_u64()).collect()
+    } else {
+        Vec::new()
+    };
+    Ok((space, fitness, seeds))
+}
+
+/// Restart `run` of [`estimate`], with its share of the budget.
+fn restart<R: Rng + ?Sized>(
+    subspace: &MotionSubspace,
+    space: &PoseSpace,
+    fitness: &Fitness,
+    params: &EstimateParams,
+    run: usize,
+    rng: &mut R,
+    observer: &mut dyn Observer,
+) -> Result<OptimResult, OptimError> {
+    let runs = params.restarts.max(1);
+    let share = params.budget / runs + usize::from(run < params.budget % runs);
+    let mut problem = Problem::new(PoseCost::new(fitness, space.clone()), share);
+    run_optimizer(
+        params.optimizer,
+        subspace,
+        space,
+        params.aga,
+        &mut problem,
+        rng,
+        observer,
+    )
+}
+
+/// The lowest-cost restart (the first among equals), with the evaluations of all.
+fn best_of_restarts(
+    subspace: &MotionSubspace,
+    space: &PoseSpace,
+    results: Vec<Result<OptimResult, OptimError>>,
+) -> Result<Estimate, EstimateError> {
     let mut best: Option<OptimResult> = None;
     let mut evaluations = 0;
-    for run in 0..runs {
-        let share = params.budget / runs + usize::from(run < params.budget % runs);
-        let mut problem = Problem::new(PoseCost::new(&fitness, space.clone()), share);
-        let r = run_optimizer(
-            params.optimizer,
-            subspace,
-            &space,
-            params.aga,
-            &mut problem,
-            rng,
-            observer,
-        )?;
+    for r in results {
+        let r = r?;
         evaluations += r.evaluations;
         if best.as_ref().is_none_or(|b| r.cost < b.cost) {
             best = Some(r);
@@ -359,6 +439,59 @@ mod tests {
             assert_eq!(k.name().parse::<OptimizerKind>().unwrap(), k);
         }
         assert!("simplex".parse::<OptimizerKind>().is_err());
+    }
+
+    #[test]
+    fn parallel_restarts_equal_sequential_ones_at_any_thread_count() {
+        use crate::render::silhouette::{SilhouetteRenderer, ViewParams, sequence_camera};
+        use crate::shape::ObserveParams;
+        let d = crate::data::locate_data(None).unwrap();
+        let s = crate::mocap::Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
+        let m = crate::mocap::Motion::from_amc_file(d.join("cmu/07_01.amc"), &s).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let train = crate::subspace::TrainingSet::whole("07_01", &s, &m);
+        let sub = crate::subspace::SubspaceParams::default()
+            .fit(&[train], &mut rng)
+            .unwrap();
+        let (cam, _) = sequence_camera(&s, &m.frames, &ViewParams::default()).unwrap();
+        let pose = crate::render::silhouette::staged_pose(&m.frames[40], true);
+        let mask = SilhouetteRenderer::new(&s).render(&pose, &cam).unwrap();
+        let obs = Observation::from_mask(&mask, &ObserveParams::default()).unwrap();
+        let params = EstimateParams {
+            budget: 300,
+            restarts: 3,
+            ..EstimateParams::default()
+        };
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                estimate(
+                    &sub,
+                    &obs,
+                    &params,
+                    &mut Xoshiro256PlusPlus::seed_from_u64(9),
+                )
+                .unwrap()
+            })
+        };
+        let (one, two) = (run(1), run(2));
+        let seq = estimate_observed(
+            &sub,
+            &obs,
+            &params,
+            &mut Xoshiro256PlusPlus::seed_from_u64(9),
+            &mut crate::optim::NoObserver,
+        )
+        .unwrap();
+        for e in [&two, &seq] {
+            assert_eq!(e.cost.to_bits(), one.cost.to_bits());
+            assert_eq!(e.coords, one.coords);
+            assert_eq!(e.evaluations, one.evaluations);
+        }
+        assert_eq!(one.evaluations, 300);
     }
 
     #[test]

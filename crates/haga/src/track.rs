@@ -196,9 +196,9 @@ pub struct Tracker<'a> {
 
 /// Tracks a whole sequence of observations. With `params.hypotheses > 1`, that many trackers
 /// (independent HAGA initialisations drawn from the caller's RNG) run side by side over the
-/// first `params.probe_frames` frames and only the one with the lowest summed cost goes on:
-/// the sequence picks the basin that a single silhouette cannot (beyond the paper).
-/// `progress` is called once per frame finished.
+/// first `params.probe_frames` frames and only the one with the lowest summed cost goes on
+/// ([`probe_hypotheses`]): the sequence picks the basin that a single silhouette cannot
+/// (beyond the paper). `progress` is called once per frame finished.
 pub fn track_sequence<R: Rng + ?Sized>(
     subspace: &MotionSubspace,
     params: &TrackParams,
@@ -206,28 +206,49 @@ pub fn track_sequence<R: Rng + ?Sized>(
     rng: &mut R,
     mut progress: impl FnMut(usize),
 ) -> Result<Vec<FrameResult>, EstimateError> {
-    let k = params.hypotheses.max(1);
-    let probe = params.probe_frames.min(observations.len());
+    let probe = if params.hypotheses > 1 {
+        params.probe_frames.min(observations.len())
+    } else {
+        0
+    };
+    let (mut tracker, mut out) = probe_hypotheses(subspace, params, &observations[..probe], rng)?;
+    (0..probe).for_each(&mut progress);
+    for (i, obs) in observations.iter().enumerate().skip(probe) {
+        out.push(tracker.step(obs, rng)?);
+        progress(i);
+    }
+    Ok(out)
+}
+
+/// Runs `params.hypotheses` trackers side by side over `observations` (the probe frames) and
+/// returns the one with the lowest summed cost, with its results; every hypothesis's
+/// evaluations and time are counted against the frames they were spent on. With no probe
+/// frames it returns a fresh tracker.
+pub fn probe_hypotheses<'a, R: Rng + ?Sized>(
+    subspace: &'a MotionSubspace,
+    params: &TrackParams,
+    observations: &[Observation],
+    rng: &mut R,
+) -> Result<(Tracker<'a>, Vec<FrameResult>), EstimateError> {
+    let k = if observations.is_empty() {
+        1
+    } else {
+        params.hypotheses.max(1)
+    };
     let mut trackers = (0..k)
         .map(|_| Tracker::new(subspace, params.clone()))
         .collect::<Result<Vec<_>, _>>()?;
     let mut results: Vec<Vec<FrameResult>> = vec![Vec::new(); k];
-    let mut start = 0;
-    if k > 1 {
-        for (i, obs) in observations[..probe].iter().enumerate() {
-            for (t, r) in trackers.iter_mut().zip(results.iter_mut()) {
-                r.push(t.step(obs, rng)?);
-            }
-            progress(i);
+    for obs in observations {
+        for (t, r) in trackers.iter_mut().zip(results.iter_mut()) {
+            r.push(t.step(obs, rng)?);
         }
-        start = probe;
     }
     let total = |r: &[FrameResult]| r.iter().map(|f| f.estimate.cost).sum::<f64>();
     let best = (0..k)
         .min_by(|&a, &b| total(&results[a]).total_cmp(&total(&results[b])))
         .unwrap_or(0);
     let mut out = std::mem::take(&mut results[best]);
-    // Every hypothesis's evaluations count against the frames they were spent on.
     for (f, frame) in out.iter_mut().enumerate() {
         frame.estimate.evaluations += results
             .iter()
@@ -240,12 +261,7 @@ pub fn track_sequence<R: Rng + ?Sized>(
             .map(|r| r.millis)
             .sum::<f64>();
     }
-    let mut tracker = trackers.swap_remove(best);
-    for (i, obs) in observations.iter().enumerate().skip(start) {
-        out.push(tracker.step(obs, rng)?);
-        progress(i);
-    }
-    Ok(out)
+    Ok((trackers.swap_remove(best), out))
 }
 
 /// Root-mean-square frame-to-frame change of each coordinate over consecutive training

@@ -56,18 +56,34 @@ enum What {
     },
 }
 
-/// Runs `f` repeatedly for about `secs`, returning (calls, elapsed).
+/// Rounds each figure is split into; the fastest round is reported.
+const ROUNDS: usize = 8;
+
+/// Runs `f` repeatedly for about `secs`, in [`ROUNDS`] rounds, and returns the (calls,
+/// elapsed) of the round with the least time per call: other work on a shared machine only
+/// ever adds time, so the fastest round is the least disturbed one.
 fn time_for(secs: f64, mut f: impl FnMut(usize)) -> (usize, Duration) {
-    let budget = Duration::from_secs_f64(secs.max(0.1));
-    let start = Instant::now();
+    let budget = Duration::from_secs_f64(secs.max(0.1) / ROUNDS as f64);
     let mut n = 0;
-    while start.elapsed() < budget {
-        for _ in 0..64 {
-            f(n);
-            n += 1;
+    let mut best: Option<(usize, Duration)> = None;
+    for _ in 0..ROUNDS {
+        let start = Instant::now();
+        let first = n;
+        while start.elapsed() < budget {
+            for _ in 0..16 {
+                f(n);
+                n += 1;
+            }
+        }
+        let round = (n - first, start.elapsed());
+        let faster = best.is_none_or(|(bn, bt)| {
+            (round.1.as_secs_f64() / round.0 as f64) < (bt.as_secs_f64() / bn as f64)
+        });
+        if faster {
+            best = Some(round);
         }
     }
-    (n, start.elapsed())
+    best.unwrap_or((1, Duration::ZERO))
 }
 
 /// Runs `haga bench`.
@@ -127,7 +143,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             let mut out = String::new();
             outln!(
                 out,
-                "fitness body outline ({} poses of {}, {} points, {} cells per height, one thread)",
+                "fitness body outline ({} poses of {}, {} points, {} cells per height, one thread, fastest of 8 rounds)",
                 motion.len(),
                 amc.display(),
                 params.points,
@@ -247,7 +263,7 @@ fn fitness(
     let mut out = String::new();
     outln!(
         out,
-        "fitness ({} silhouettes of {}, side view, noise 1, one thread)",
+        "fitness ({} silhouettes of {}, side view, noise 1, one thread, fastest of 8 rounds)",
         obs.len(),
         amc.display()
     );

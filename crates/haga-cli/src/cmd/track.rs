@@ -9,7 +9,7 @@ use haga::mocap::bvh::{BvhOptions, to_bvh_string};
 use haga::render::overlay::pose_overlay;
 use haga::render::{OutlineBuffers, OutlineModel};
 use haga::subspace::MotionSubspace;
-use haga::track::{FrameResult, TrackParams, Tracker};
+use haga::track::{FrameResult, TrackParams, probe_hypotheses};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde_json::json;
@@ -59,6 +59,13 @@ pub struct Args {
     /// no momentum.
     #[arg(long)]
     paper: bool,
+    /// Competing trackers, each from its own HAGA initialisation; the one with the lowest
+    /// summed cost over the first `--probe-frames` frames goes on (1: a single tracker).
+    #[arg(long, default_value_t = 1)]
+    hypotheses: usize,
+    /// Frames over which the `--hypotheses` compete.
+    #[arg(long, default_value_t = 10)]
+    probe_frames: usize,
     /// Colour input: segment every frame against a background first (see `haga segment`).
     /// `--frames` may then also be a video file.
     #[command(flatten)]
@@ -172,12 +179,27 @@ pub fn track_observations(
     mut next_observation: impl FnMut(usize) -> Result<haga::shape::Observation>,
     mut each: impl FnMut(usize, &haga::shape::Observation, &FrameResult) -> Result<()>,
 ) -> Result<Tracked> {
-    let mut tracker = Tracker::new(model, params)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let bar = crate::progress::bar(count as u64, "tracking");
     let start = std::time::Instant::now();
     let mut frames = Vec::with_capacity(count);
-    for k in 0..count {
+    // Competing hypotheses need the probe frames up front.
+    let probe = if params.hypotheses > 1 {
+        params.probe_frames.min(count)
+    } else {
+        0
+    };
+    let first = (0..probe)
+        .map(&mut next_observation)
+        .collect::<Result<Vec<_>>>()?;
+    let (mut tracker, probed) =
+        probe_hypotheses(model, &params, &first, &mut rng).context("tracking the first frames")?;
+    for (k, (obs, r)) in first.iter().zip(probed).enumerate() {
+        each(k, obs, &r)?;
+        frames.push(r);
+        bar.inc(1);
+    }
+    for k in probe..count {
         let obs = next_observation(k)?;
         let r = tracker
             .step(&obs, &mut rng)
@@ -310,7 +332,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         Some(f) => bail!("--fps must be positive, got {f}"),
         None => recorded_rate(&args.frames).unwrap_or(30.0),
     };
-    let params = track_params(
+    let mut params = track_params(
         args.paper,
         fps,
         args.lambda,
@@ -318,6 +340,11 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         args.generations,
         args.init_budget,
     );
+    if args.hypotheses == 0 || (args.hypotheses > 1 && args.probe_frames == 0) {
+        bail!("--hypotheses must be at least 1, and --probe-frames at least 1 with several");
+    }
+    params.hypotheses = args.hypotheses;
+    params.probe_frames = args.probe_frames;
     params.check()?;
     let overlays = args.out.join("overlays");
     std::fs::create_dir_all(&overlays)
