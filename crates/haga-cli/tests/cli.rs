@@ -173,6 +173,48 @@ fn learn_prints_the_variance_table_and_writes_a_model_that_plots() {
         std::fs::read(&model).unwrap(),
         std::fs::read(&again).unwrap()
     );
+    // `--frames all` is the whole motion; one range per motion, each with its own skeleton.
+    let all = dir.path().join("all.json");
+    haga()
+        .args([
+            "learn",
+            "--asf",
+            "07.asf",
+            "--amc",
+            "07_01.amc",
+            "--seed",
+            "3",
+        ])
+        .args(["--frames", "all", "--out"])
+        .arg(&all)
+        .assert()
+        .success();
+    assert_eq!(std::fs::read(&model).unwrap(), std::fs::read(&all).unwrap());
+    haga()
+        .args([
+            "learn",
+            "--asf",
+            "07.asf",
+            "--amc",
+            "07_01.amc",
+            "--asf",
+            "09.asf",
+        ])
+        .args([
+            "--amc",
+            "09_12.amc",
+            "--frames",
+            "all",
+            "--frames",
+            "1..300",
+            "--out",
+        ])
+        .arg(dir.path().join("two.json"))
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "learned from 09_12 frames 1..300 (300 frames)",
+        ));
     // Plots.
     let plots = dir.path().join("plots");
     haga()

@@ -113,10 +113,11 @@ pub struct Table4Args {
     /// The paper's tracker (see `haga track --paper`).
     #[arg(long)]
     paper: bool,
-    /// Training trials: `paper` (07_01 and 09_02, as in the paper) or `all-trials` (every
-    /// walk of subject 07 and every run of subject 09; only the other-subject rows are then
-    /// run).
-    #[arg(long, default_value = "paper", value_parser = ["paper", "all-trials"])]
+    /// Training trials: `paper` (07_01 and 09_02, as in the paper), `all-trials` (every
+    /// walk of subject 07 and every run of subject 09) or `multi-subject` (as `all-trials`,
+    /// plus the forward-walking stretches of subject 09's 09_12 for walking); with the last
+    /// two only the other-subject rows are run.
+    #[arg(long, default_value = "paper", value_parser = ["paper", "all-trials", "multi-subject"])]
     models: String,
     /// Worker threads (default: all cores).
     #[arg(long)]
@@ -573,32 +574,80 @@ const TABLE4: [(&str, &str, &str, &str); 8] = [
 ];
 
 /// A subspace learned from the given trials of one subject (seed 1).
-fn learn(ctx: &Context, asf: &str, amcs: &[&str]) -> Result<MotionSubspace> {
-    let (_, s) = ctx.skeleton(Path::new(asf))?;
-    let motions = amcs
-        .iter()
-        .map(|a| Ok(ctx.motion(Path::new(a), &s)?.1))
-        .collect::<Result<Vec<Motion>>>()?;
-    let sets: Vec<TrainingSet> = amcs
-        .iter()
-        .zip(&motions)
-        .map(|(a, m)| TrainingSet::whole(*a, &s, m))
-        .collect();
+/// One training trial: skeleton, motion and, optionally, a 1-based inclusive frame range.
+type Trial = (&'static str, &'static str, Option<(usize, usize)>);
+
+/// Learns one subspace from several trials (each with its own skeleton).
+fn learn(ctx: &Context, trials: &[Trial]) -> Result<MotionSubspace> {
+    let mut loaded = Vec::new();
+    for &(asf, amc, _) in trials {
+        let (_, s) = ctx.skeleton(Path::new(asf))?;
+        let (_, m) = ctx.motion(Path::new(amc), &s)?;
+        loaded.push((s, m));
+    }
+    let mut sets = Vec::new();
+    for ((s, m), &(_, amc, range)) in loaded.iter().zip(trials) {
+        let mut set = TrainingSet::whole(amc, s, m);
+        if let Some((a, b)) = range {
+            if a == 0 || b < a || b > m.len() {
+                bail!("{amc}: frames {a}..{b} outside 1..{}", m.len());
+            }
+            set.frames = a - 1..b;
+        }
+        sets.push(set);
+    }
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
     Ok(SubspaceParams::default().fit(&sets, &mut rng)?)
 }
 
+/// Names of trials for the table's caption.
+fn trial_names(trials: &[Trial]) -> String {
+    trials
+        .iter()
+        .map(|(_, amc, r)| match r {
+            Some((a, b)) => format!("{amc} (frames {a}–{b})"),
+            None => (*amc).to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join(" + ")
+}
+
+/// Each trial's name (with its frame range), for the JSON.
+fn trial_list(trials: &[Trial]) -> Vec<String> {
+    trials
+        .iter()
+        .map(|t| trial_names(std::slice::from_ref(t)))
+        .collect()
+}
+
 /// The training trials of `haga experiment table4 --models`: the paper's single sequences,
-/// or every trial of the training subjects.
-const WALK_PAPER: &[&str] = &["07_01.amc"];
-const RUN_PAPER: &[&str] = &["09_02.amc"];
-const WALK_ALL: &[&str] = &["07_01.amc", "07_02.amc", "07_04.amc", "07_05.amc"];
-const RUN_ALL: &[&str] = &[
-    "09_01.amc",
-    "09_02.amc",
-    "09_03.amc",
-    "09_04.amc",
-    "09_05.amc",
+/// every trial of the training subjects, or those plus another subject's walking.
+const WALK_PAPER: &[Trial] = &[("07.asf", "07_01.amc", None)];
+const RUN_PAPER: &[Trial] = &[("09.asf", "09_02.amc", None)];
+const WALK_ALL: &[Trial] = &[
+    ("07.asf", "07_01.amc", None),
+    ("07.asf", "07_02.amc", None),
+    ("07.asf", "07_04.amc", None),
+    ("07.asf", "07_05.amc", None),
+];
+/// Subject 07's walks and the two forward-walking stretches of 09_12 ("navigate"): frames
+/// 1–300 and 1401–1850, where the root moves along its own heading (judged from the root
+/// trajectory: the walking direction stays within about 30° of the root's yaw, against
+/// ≈ 180° in the backward stretch 631–841 and ≈ 90° in the sideways one 961–1201).
+const WALK_MULTI: &[Trial] = &[
+    ("07.asf", "07_01.amc", None),
+    ("07.asf", "07_02.amc", None),
+    ("07.asf", "07_04.amc", None),
+    ("07.asf", "07_05.amc", None),
+    ("09.asf", "09_12.amc", Some((1, 300))),
+    ("09.asf", "09_12.amc", Some((1401, 1850))),
+];
+const RUN_ALL: &[Trial] = &[
+    ("09.asf", "09_01.amc", None),
+    ("09.asf", "09_02.amc", None),
+    ("09.asf", "09_03.amc", None),
+    ("09.asf", "09_04.amc", None),
+    ("09.asf", "09_05.amc", None),
 ];
 
 fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
@@ -606,14 +655,14 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         bail!("--seeds and --every must be at least 1");
     }
     let views = parse_views(&a.views)?;
-    let multi = a.models == "all-trials";
-    let (walk_trials, run_trials) = if multi {
-        (WALK_ALL, RUN_ALL)
-    } else {
-        (WALK_PAPER, RUN_PAPER)
+    let multi = a.models != "paper";
+    let (walk_trials, run_trials) = match a.models.as_str() {
+        "all-trials" => (WALK_ALL, RUN_ALL),
+        "multi-subject" => (WALK_MULTI, RUN_ALL),
+        _ => (WALK_PAPER, RUN_PAPER),
     };
-    let walk = learn(ctx, "07.asf", walk_trials)?;
-    let run = learn(ctx, "09.asf", run_trials)?;
+    let walk = learn(ctx, walk_trials)?;
+    let run = learn(ctx, run_trials)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let only: Option<Vec<String>> = a.only.as_ref().map(|s| {
         s.split(',')
@@ -633,9 +682,9 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         } else {
             "the default"
         },
-        walk_trials.join(" + "),
+        trial_names(walk_trials),
         walk.dim(),
-        run_trials.join(" + "),
+        trial_names(run_trials),
         run.dim(),
         if multi {
             " Same-subject rows are left out: their test trials are training trials here."
@@ -739,8 +788,8 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         &a.out.join("table4.json"),
         &json!({
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
-            "paper_mode": a.paper, "models": a.models, "walk_trials": walk_trials,
-            "run_trials": run_trials, "threads": rayon::current_num_threads(), "rows": rows,
+            "paper_mode": a.paper, "models": a.models, "walk_trials": trial_list(walk_trials),
+            "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,
         }),
     )?;
     let mut text = md;

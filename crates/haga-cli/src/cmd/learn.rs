@@ -32,8 +32,9 @@ pub struct Args {
     /// k-means++ restarts (the lowest-inertia clustering is kept).
     #[arg(long, default_value_t = 50)]
     restarts: usize,
-    /// Frame range A..B (1-based, inclusive): once for all motions, or once per `--amc`.
-    #[arg(long, value_name = "A..B")]
+    /// Frame range A..B (1-based, inclusive), or `all`: once for all motions, or once per
+    /// `--amc`.
+    #[arg(long, value_name = "A..B|all")]
     frames: Vec<String>,
     /// Seed of the k-means random generator.
     #[arg(long, default_value_t = 1)]
@@ -87,8 +88,8 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     for (i, (name, m)) in motions.iter().enumerate() {
         let skel = &skeletons[if skeletons.len() == 1 { 0 } else { i }];
         let frames = match args.frames.get(if args.frames.len() == 1 { 0 } else { i }) {
-            Some(s) => parse_frames(s)?,
-            None => 0..m.len(),
+            Some(s) if s.trim() != "all" => parse_frames(s)?,
+            _ => 0..m.len(),
         };
         sets.push(TrainingSet {
             name: name.clone(),
