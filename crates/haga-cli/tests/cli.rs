@@ -124,10 +124,8 @@ fn bad_input_exits_2_names_file_and_line_and_writes_nothing() {
     haga().args(["frobnicate"]).assert().code(2);
 }
 
-#[test]
-fn learn_prints_the_variance_table_and_writes_a_model_that_plots() {
-    let dir = tempfile::tempdir().unwrap();
-    let model = dir.path().join("walk.json");
+/// `haga learn` of 07_01 with seed 3 and `extra` arguments, writing `out`.
+fn learn_07_01_seed_3(extra: &[&str], out: &std::path::Path) -> assert_cmd::assert::Assert {
     haga()
         .args([
             "learn",
@@ -137,10 +135,18 @@ fn learn_prints_the_variance_table_and_writes_a_model_that_plots() {
             "07_01.amc",
             "--seed",
             "3",
-            "--out",
         ])
-        .arg(&model)
+        .args(extra)
+        .arg("--out")
+        .arg(out)
         .assert()
+}
+
+#[test]
+fn learn_prints_the_variance_table_and_writes_a_model_that_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("walk.json");
+    learn_07_01_seed_3(&[], &model)
         .success()
         .stdout(predicate::str::contains(
             "        1         883.891       58.70         58.70",
@@ -155,40 +161,14 @@ fn learn_prints_the_variance_table_and_writes_a_model_that_plots() {
     assert_eq!(v["dim"], 5);
     // Same seed, same bytes.
     let again = dir.path().join("again.json");
-    haga()
-        .args([
-            "learn",
-            "--asf",
-            "07.asf",
-            "--amc",
-            "07_01.amc",
-            "--seed",
-            "3",
-            "--out",
-        ])
-        .arg(&again)
-        .assert()
-        .success();
+    learn_07_01_seed_3(&[], &again).success();
     assert_eq!(
         std::fs::read(&model).unwrap(),
         std::fs::read(&again).unwrap()
     );
     // `--frames all` is the whole motion; one range per motion, each with its own skeleton.
     let all = dir.path().join("all.json");
-    haga()
-        .args([
-            "learn",
-            "--asf",
-            "07.asf",
-            "--amc",
-            "07_01.amc",
-            "--seed",
-            "3",
-        ])
-        .args(["--frames", "all", "--out"])
-        .arg(&all)
-        .assert()
-        .success();
+    learn_07_01_seed_3(&["--frames", "all"], &all).success();
     assert_eq!(std::fs::read(&model).unwrap(), std::fs::read(&all).unwrap());
     haga()
         .args([

@@ -15,6 +15,20 @@ fn setup(dir: &Path) {
     render_walk(&dir.join("frames"), 1);
 }
 
+/// `haga track` of the images in `d/frames` with the model `d/walk.json` into `d/out`.
+fn track(d: &Path, frames: &str, out: &str, extra: &[&str]) -> assert_cmd::assert::Assert {
+    haga()
+        .arg("track")
+        .arg("--model")
+        .arg(d.join("walk.json"))
+        .arg("--frames")
+        .arg(d.join(frames))
+        .arg("--out")
+        .arg(d.join(out))
+        .args(extra)
+        .assert()
+}
+
 #[test]
 fn estimate_track_and_eval_work_end_to_end() {
     let tmp = tempfile::tempdir().unwrap();
@@ -51,16 +65,7 @@ fn estimate_track_and_eval_work_end_to_end() {
     }
     // Tracking with one and two threads gives the same motion.
     for (threads, out) in [("1", "t1"), ("2", "t2")] {
-        haga()
-            .arg("track")
-            .arg("--model")
-            .arg(d.join("walk.json"))
-            .arg("--frames")
-            .arg(d.join("frames"))
-            .arg("--out")
-            .arg(d.join(out))
-            .args(["--threads", threads, "--seed", "3"])
-            .assert()
+        track(d, "frames", out, &["--threads", threads, "--seed", "3"])
             .success()
             .stdout(predicate::str::contains("tracked 10 frames"));
     }
@@ -77,18 +82,16 @@ fn estimate_track_and_eval_work_end_to_end() {
         s["evaluations_per_frame"].as_f64().unwrap()
     };
     for (h, out) in [("1", "h1"), ("3", "h3")] {
-        haga()
-            .arg("track")
-            .arg("--model")
-            .arg(d.join("walk.json"))
-            .arg("--frames")
-            .arg(d.join("frames"))
-            .arg("--out")
-            .arg(d.join(out))
-            .args(["--init-budget", "600", "--no-overlays", "--hypotheses", h])
-            .args(["--probe-frames", "3"])
-            .assert()
-            .success();
+        let args = [
+            "--init-budget",
+            "600",
+            "--no-overlays",
+            "--hypotheses",
+            h,
+            "--probe-frames",
+            "3",
+        ];
+        track(d, "frames", out, &args).success();
     }
     assert!(evals("h3") > evals("h1") + 2.0 * 600.0 / 10.0);
     for f in [
@@ -156,15 +159,7 @@ fn pipeline_commands_reject_bad_input_with_exit_code_2() {
     let d = tmp.path();
     learn_walk(&d.join("walk.json"));
     std::fs::create_dir_all(d.join("empty")).unwrap();
-    haga()
-        .arg("track")
-        .arg("--model")
-        .arg(d.join("walk.json"))
-        .arg("--frames")
-        .arg(d.join("empty"))
-        .arg("--out")
-        .arg(d.join("out"))
-        .assert()
+    track(d, "empty", "out", &[])
         .code(2)
         .stderr(predicate::str::contains("no PNG or JPEG images"));
     std::fs::write(d.join("not.png"), b"hello").unwrap();

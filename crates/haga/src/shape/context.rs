@@ -12,14 +12,15 @@
 //! * Bin index = radial bin × `angular` + angular bin; each histogram is normalised to sum 1
 //!   (an empty one stays all zero). Rows are padded with zeros to a multiple of 8 floats,
 //!   with at least one padding float (see below).
-//! * No atan2 or log per pair when `angular` is 12: radial bins compare squared distances
-//!   with squared edges, angular bins test the sign of cross products with the sector
-//!   borders (the same bins as atan2 up to rounding at the bin borders). Each unordered
-//!   pair is visited once: the reverse vector falls in the opposite angular bin.
-//! * Speed: the pair loop is branch-free. A pair's bin code is computed for a whole row of
-//!   pairs at a time (coordinates as plain arrays), pairs beyond the outer edge are counted
-//!   in the first padding float, which is cleared at the end, and the counts are scattered
-//!   in a second loop.
+//! * Each unordered pair is visited once: the reverse vector falls in the opposite angular
+//!   bin (by atan2 again for odd angular counts).
+//! * The paper's 12 × 5 bins take a fast path, without atan2 or log per pair: radial bins
+//!   compare squared distances with squared edges, angular bins test the sign of cross
+//!   products with the sector borders (the same bins as atan2 up to rounding at the bin
+//!   borders). It is branch-free and single precision: a pair's bin code is computed for a
+//!   whole row of pairs at a time (coordinates as plain arrays), pairs beyond the outer edge
+//!   are counted in the first padding float, which is cleared at the end, and the counts are
+//!   scattered in a second loop. Other bin counts use atan2 in double precision.
 
 use super::ShapeError;
 
@@ -241,6 +242,10 @@ impl ShapeContextParams {
                     data[j * stride + usize::from(OPPOSITE_PAPER[code])] += 1.0;
                 }
             }
+            // The discard bin.
+            for i in 0..n {
+                data[i * stride + bins] = 0.0;
+            }
         } else {
             // Any other bin counts: double precision, atan2 per pair.
             let even = a.is_multiple_of(2);
@@ -253,10 +258,11 @@ impl ShapeContextParams {
                         continue;
                     }
                     let rb: usize = inner_edges.iter().map(|&e| usize::from(d2 >= e)).sum();
-                    data[i * stride + rb * a + angular_bin_atan2(dx, dy, a)] += 1.0;
+                    let ab = angular_bin_atan2(dx, dy, a);
+                    data[i * stride + rb * a + ab] += 1.0;
                     // The reverse vector: the opposite angular bin (exact for even counts).
                     let back = if even {
-                        (angular_bin_atan2(dx, dy, a) + a / 2) % a
+                        (ab + a / 2) % a
                     } else {
                         angular_bin_atan2(-dx, -dy, a)
                     };
@@ -264,11 +270,14 @@ impl ShapeContextParams {
                 }
             }
         }
-        for i in 0..n {
-            data[i * stride + bins] = 0.0;
-        }
+        let sb = a.min(SECTOR_STRIDE);
+        let st = n.div_ceil(8) * 8;
+        out.sector_bins = sb;
+        out.sector_stride_t = st;
         out.sectors.clear();
         out.sectors.resize(n * SECTOR_STRIDE, 0.0);
+        out.sectors_t.clear();
+        out.sectors_t.resize(sb * st, 0.0);
         for i in 0..n {
             let row = &mut out.data[i * stride..(i + 1) * stride];
             // Integer counts: any summation order is exact.
@@ -290,16 +299,8 @@ impl ShapeContextParams {
                     sec[b % SECTOR_STRIDE] += v;
                 }
             }
-        }
-        let sb = a.min(SECTOR_STRIDE);
-        let st = n.div_ceil(8) * 8;
-        out.sector_bins = sb;
-        out.sector_stride_t = st;
-        out.sectors_t.clear();
-        out.sectors_t.resize(sb * st, 0.0);
-        for i in 0..n {
-            for b in 0..sb {
-                out.sectors_t[b * st + i] = out.sectors[i * SECTOR_STRIDE + b];
+            for (b, &v) in sec[..sb].iter().enumerate() {
+                out.sectors_t[b * st + i] = v;
             }
         }
         Ok(())

@@ -148,8 +148,9 @@ pub fn paper_cost(query: &Descriptors, candidate: &Descriptors) -> f64 {
         // χ² ≥ L1²/4, so L1 ≥ 2√best proves a candidate cannot beat the best.
         let mut limit = 2.0 * best.sqrt();
         let qs = query.sector_row(j);
-        // Candidates in blocks: the sector-sum L1 of the whole block at once (transposed
-        // sums, vectorised across candidates), then the full L1, then χ² with early exit.
+        // Candidates in blocks: the χ² of the sector sums of the whole block at once
+        // (transposed sums, vectorised across candidates), then the full L1, then χ² with
+        // early exit. `tried` holds exactly the candidates scored above.
         let mut lower = [0f32; BLOCK];
         for b0 in (0..m).step_by(BLOCK) {
             let len = BLOCK.min(m - b0);
@@ -165,7 +166,7 @@ pub fn paper_cost(query: &Descriptors, candidate: &Descriptors) -> f64 {
             }
             for (k, &bound) in lower.iter().enumerate().take(len) {
                 let u = b0 + k;
-                if 0.5 * bound >= best || (m > 3 && tried.contains(&u)) {
+                if 0.5 * bound >= best || tried.contains(&u) {
                     continue;
                 }
                 let c = candidate.row(u);
