@@ -94,6 +94,27 @@ fn estimate_track_and_eval_work_end_to_end() {
         track(d, "frames", out, &args).success();
     }
     assert!(evals("h3") > evals("h1") + 2.0 * 600.0 / 10.0);
+    // Posture adaptation over the first 4 frames: every frame tracked, the offset of the
+    // visible DOFs in summary.json, the extra passes counted.
+    let args = [
+        "--init-budget",
+        "600",
+        "--adapt",
+        "--adapt-window",
+        "4",
+        "--seed",
+        "2",
+    ];
+    track(d, "frames", "ad", &args).success();
+    assert!(evals("ad") > evals("h1"));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("ad/summary.json")).unwrap()).unwrap();
+    let offset = s["adaptation"]["offset_deg"].as_object().unwrap();
+    assert!(offset.contains_key("lfemur.rx") && !offset.contains_key("rhand.rz"));
+    assert_eq!(s["adaptation"]["updates"].as_array().unwrap().len(), 1);
+    assert!(d.join("ad/overlays/frame_00010.png").exists());
+    // The adaptation options need --adapt.
+    track(d, "frames", "bad", &["--adapt-window", "4"]).code(2);
     for f in [
         "track.bvh",
         "track.csv",

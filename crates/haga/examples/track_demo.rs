@@ -6,7 +6,9 @@
 //! with keys (see the code for all) lambda, mu, gens, iters, shrink, step, gstep, momentum,
 //! mprior, scan, wide, budget, restarts, tilt, cmaes, noise, yaw, seed, flip, reinit,
 //! and `oracle=1` (restart every frame from the true pose: what the fitness allows locally).
-//! `VERBOSE=1` prints every frame.
+//! `VERBOSE=1` prints every frame; `TRAIN="09.asf 09_02.amc"` learns from another trial,
+//! `MODEL=walk.json` loads a model file; `adapt=P` (with `awin`, `aframes`, `abudget`,
+//! `astep`, `arange`, `aprior`, `aweight`, `adofs`, `acma`) tracks with posture adaptation.
 
 use haga::metrics::{evaluate, reference_errors};
 use haga::mocap::{Motion, Skeleton};
@@ -25,6 +27,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut sp = SequenceParams::default();
     let mut seed = 1u64;
     let mut oracle = false;
+    let mut ap: Option<haga::track::AdaptParams> = None;
     for kv in args.iter().skip(2) {
         let (k, v) = kv.split_once('=').ok_or("key=value")?;
         let x: f64 = v.parse()?;
@@ -47,6 +50,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "yaw" => sp.view.yaw_deg = x,
             "seed" => seed = x as u64,
             "oracle" => oracle = x > 0.0,
+            "adapt" => ap.get_or_insert_with(Default::default).passes = x as usize,
+            "awin" => ap.get_or_insert_with(Default::default).window = Some(x as usize),
+            "aframes" => ap.get_or_insert_with(Default::default).frames = x as usize,
+            "abudget" => ap.get_or_insert_with(Default::default).budget = x as usize,
+            "aprior" => ap.get_or_insert_with(Default::default).prior_deg = x,
+            "aweight" => ap.get_or_insert_with(Default::default).prior_weight = x,
+            "acma" => ap.get_or_insert_with(Default::default).cmaes = x > 0.0,
+            "astep" => ap.get_or_insert_with(Default::default).step_deg = x,
+            "arange" => ap.get_or_insert_with(Default::default).range_deg = x,
+            "adofs" => {
+                ap.get_or_insert_with(Default::default).dofs = [
+                    haga::track::AdaptDofs::Visible,
+                    haga::track::AdaptDofs::Flexion,
+                    haga::track::AdaptDofs::All,
+                ][x as usize]
+            }
+            "paper" => {
+                if x > 0.0 {
+                    let (rate, init) = (tp.frame_rate, tp.init.clone());
+                    tp = TrackParams {
+                        frame_rate: rate,
+                        init,
+                        ..TrackParams::paper()
+                    };
+                }
+            }
             "hyp" => tp.hypotheses = x as usize,
             "probe" => tp.probe_frames = x as usize,
             "tilt" => {
@@ -58,19 +87,89 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     tp.init.optimizer = haga::estimate::OptimizerKind::Cmaes;
                 }
             }
+            "sym" => {
+                if x > 0.0 {
+                    tp.init.fitness.cost = haga::shape::CostKind::Symmetric;
+                }
+            }
+            "tprior" => tp.temporal_prior = x,
             "flip" => tp.flip_margin = x,
             "reinit" => tp.reinit_factor = x,
             _ => return Err(format!("unknown key {k}").into()),
         }
     }
-    let s07 = Skeleton::from_asf_file(d.join("cmu/07.asf"))?;
-    let train = Motion::from_amc_file(d.join("cmu/07_01.amc"), &s07)?;
+    // TRAIN="09.asf 09_02.amc" picks another training trial.
+    let spec = std::env::var("TRAIN").unwrap_or_else(|_| "07.asf 07_01.amc".into());
+    let (tasf, tamc) = spec.split_once(' ').ok_or("TRAIN=\"ASF AMC\"")?;
+    let s07 = Skeleton::from_asf_file(d.join("cmu").join(tasf))?;
+    let train = Motion::from_amc_file(d.join("cmu").join(tamc), &s07)?;
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-    let sub =
-        SubspaceParams::default().fit(&[TrainingSet::whole("07_01", &s07, &train)], &mut rng)?;
+    // MODEL=walk.json uses a model file from `haga learn` instead.
+    let sub = match std::env::var("MODEL") {
+        Ok(path) => haga::subspace::MotionSubspace::load(path.as_ref())?,
+        Err(_) => {
+            SubspaceParams::default().fit(&[TrainingSet::whole("07_01", &s07, &train)], &mut rng)?
+        }
+    };
     let skel = Skeleton::from_asf_file(d.join("cmu").join(asf))?;
     let test = Motion::from_amc_file(d.join("cmu").join(amc), &skel)?;
     let seq = render_sequence(&skel, &test, &sp)?;
+    if let Some(ap) = ap {
+        let obs: Vec<Observation> = seq
+            .masks
+            .iter()
+            .map(|m| Observation::from_mask(m, &ObserveParams::default()))
+            .collect::<Result<_, _>>()?;
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let t0 = std::time::Instant::now();
+        let r = haga::track::track_adapted(&sub, &tp, &ap, &obs, &mut rng, |_| {})?;
+        let secs = t0.elapsed().as_secs_f64();
+        let est: Vec<_> = r.frames.iter().map(|f| f.estimate.pose()).collect();
+        let rep = evaluate(&skel, &seq.truth_camera, &est)?;
+        let (floor, mean) = reference_errors(&sub, &seq.truth);
+        let (afloor, _) = reference_errors(&r.subspace, &seq.truth);
+        let n = sub.dofs();
+        let mut tm = vec![0.0; n];
+        for t in &seq.truth {
+            for (m, j) in tm.iter_mut().zip(&t.joints) {
+                *m += j / seq.truth.len() as f64;
+            }
+        }
+        let err: f64 = r
+            .adaptation
+            .dofs
+            .iter()
+            .map(|&k| (r.adaptation.offset[k] - (tm[k] - sub.mean[k])).abs())
+            .sum::<f64>()
+            / r.adaptation.dofs.len().max(1) as f64;
+        let none: f64 = r
+            .adaptation
+            .dofs
+            .iter()
+            .map(|&k| (tm[k] - sub.mean[k]).abs())
+            .sum::<f64>()
+            / r.adaptation.dofs.len().max(1) as f64;
+        for s in &r.adaptation.steps {
+            println!(
+                "  step: cost {:.3} -> {:.3}, offset rms {:.2}, change {:.2}, {} evals",
+                s.cost_before, s.cost_after, s.offset_rms_deg, s.change_rms_deg, s.evaluations
+            );
+        }
+        println!(
+            "{amc} (adapt {} passes): {:.1} fps, {:.0} evals/frame, mu {:.2} raw, {:.2} LR, yaw err {:.1} | floor {floor:.2}, adapted floor {afloor:.2}, mean pose {mean:.2} | offset error {err:.2} (unadapted {none:.2})",
+            ap.passes,
+            rep.frames as f64 / secs,
+            r.frames
+                .iter()
+                .map(|f| f.estimate.evaluations)
+                .sum::<usize>() as f64
+                / rep.frames as f64,
+            rep.mu_seq_deg,
+            rep.mu_seq_lr_deg,
+            rep.global_rotation_deg
+        );
+        return Ok(());
+    }
     if tp.hypotheses > 1 {
         let obs: Vec<Observation> = seq
             .masks

@@ -5,7 +5,9 @@
 //! * `table4` (§5.2, Table 4): tracking of same-subject and other-subject sequences.
 
 use super::estimate::load_model;
-use super::track::{track_observations, track_params, with_threads};
+use super::track::{
+    adaptation_json, track_adapted_observations, track_observations, track_params, with_threads,
+};
 use super::{Context, write_output};
 use crate::plot::{Figure, colour, pe, png_and_svg};
 use crate::{Outcome, outln};
@@ -119,9 +121,40 @@ pub struct Table4Args {
     /// two only the other-subject rows are run.
     #[arg(long, default_value = "paper", value_parser = ["paper", "all-trials", "multi-subject"])]
     models: String,
+    /// Track with posture adaptation (see `haga track --adapt`, default settings); the rows
+    /// then also give the fitted offset's RMS and its error against the sequence's true
+    /// offset (truth mean pose − model mean over the adapted DOFs).
+    #[arg(long)]
+    adapt: bool,
+    /// Weight of the tracker's temporal prior (see `haga track --temporal-prior`).
+    #[arg(long)]
+    temporal_prior: Option<f64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+}
+
+/// The true posture offset of a test sequence over `dofs`: its mean pose (left–right
+/// mirrored when `mirrored`, matching the left–right resolved error) minus the model's mean.
+fn true_offset(
+    model: &MotionSubspace,
+    skel: &Skeleton,
+    truth: &[haga::mocap::Pose],
+    dofs: &[usize],
+    mirrored: bool,
+) -> Result<Vec<f64>> {
+    let mut mean = vec![0.0; model.dofs()];
+    for t in truth {
+        for (m, j) in mean.iter_mut().zip(&t.joints) {
+            *m += j / truth.len().max(1) as f64;
+        }
+    }
+    if mirrored {
+        let mut m = mean.clone();
+        haga::mocap::Mirror::new(skel)?.mirror_joints_into(&mean, &mut m);
+        mean = m;
+    }
+    Ok(dofs.iter().map(|&k| mean[k] - model.mean[k]).collect())
 }
 
 /// Runs `haga experiment`.
@@ -672,7 +705,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     let mut md = String::new();
     outln!(
         md,
-        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker; walking model from {} (m = {}), running model from {} (m = {}).{}\n",
+        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{}; walking model from {} (m = {}), running model from {} (m = {}).{}\n",
         a.every,
         haga::mocap::CMU_FRAME_RATE / a.every as f64,
         a.noise,
@@ -681,6 +714,11 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             "the paper's"
         } else {
             "the default"
+        },
+        if a.adapt {
+            " with posture adaptation"
+        } else {
+            ""
         },
         trial_names(walk_trials),
         walk.dim(),
@@ -694,11 +732,17 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     );
     outln!(
         md,
-        "| group | sequence | view | frames | μ_seq L/R (°) | μ_seq raw (°) | σ_seq (°) | MPJPE (mm) | frames/s | evals/frame | reinit | flips | floor (°) | mean pose (°) |"
+        "| group | sequence | view | frames | μ_seq L/R (°) | μ_seq raw (°) | σ_seq (°) | MPJPE (mm) | frames/s | evals/frame | reinit | flips | floor (°) | mean pose (°) |{}",
+        if a.adapt {
+            " δ RMS (°) | δ error (°) | true δ RMS (°) | fit cost before → after |"
+        } else {
+            ""
+        }
     );
     outln!(
         md,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|{}",
+        if a.adapt { "---|---|---|---|" } else { "" }
     );
     let mut rows = Vec::new();
     for (group, kind, asf, amc) in TABLE4 {
@@ -724,21 +768,60 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 .collect::<Result<_>>()?;
             let (floor, mean_pose) = reference_errors(model, &seq.truth);
             let mut per: Vec<[f64; 8]> = Vec::new();
+            let mut adapted: Vec<haga::track::Adaptation> = Vec::new();
+            // Per seed: δ RMS, δ error, true δ RMS, fit cost before, after.
+            let mut offsets: Vec<[f64; 5]> = Vec::new();
             for seed in 1..=a.seeds {
-                let params = track_params(a.paper, seq.frame_rate, None, None, None, None);
-                let tracked = with_threads(a.threads, || {
-                    track_observations(
-                        model,
-                        params,
-                        seed,
-                        obs.len(),
-                        |k| Ok(obs[k].clone()),
-                        |_, _, _| Ok(()),
-                    )
-                })?;
+                let mut params = track_params(a.paper, seq.frame_rate, None, None, None, None);
+                params.temporal_prior = a.temporal_prior.unwrap_or(params.temporal_prior);
+                params.check()?;
+                let tracked = if a.adapt {
+                    let (tracked, adaptation, _) = with_threads(a.threads, || {
+                        track_adapted_observations(
+                            model,
+                            &params,
+                            &haga::track::AdaptParams::default(),
+                            seed,
+                            &obs,
+                        )
+                    })?;
+                    adapted.push(adaptation);
+                    tracked
+                } else {
+                    with_threads(a.threads, || {
+                        track_observations(
+                            model,
+                            params,
+                            seed,
+                            obs.len(),
+                            |k| Ok(obs[k].clone()),
+                            |_, _, _| Ok(()),
+                        )
+                    })?
+                };
                 let est = tracked.motion(seq.frame_rate);
                 let r = evaluate(&skel, &seq.truth_camera, &est.frames)?;
                 let (fps, evals, reinit, flips) = tracked.figures();
+                if let Some(ad) = adapted.last().filter(|_| a.adapt) {
+                    let truth = true_offset(model, &skel, &seq.truth, &ad.dofs, r.lr_mirrored)?;
+                    let n = ad.dofs.len().max(1) as f64;
+                    let rms = |v: &mut dyn Iterator<Item = f64>| {
+                        (v.map(|x| x * x).sum::<f64>() / n).sqrt()
+                    };
+                    let fitted: Vec<f64> = ad.dofs.iter().map(|&k| ad.offset[k]).collect();
+                    let (before, after) = ad
+                        .steps
+                        .first()
+                        .zip(ad.steps.last())
+                        .map_or((f64::NAN, f64::NAN), |(f, l)| (f.cost_before, l.cost_after));
+                    offsets.push([
+                        rms(&mut fitted.iter().copied()),
+                        rms(&mut fitted.iter().zip(&truth).map(|(f, t)| f - t)),
+                        rms(&mut truth.iter().copied()),
+                        before,
+                        after,
+                    ]);
+                }
                 per.push([
                     r.mu_seq_lr_deg,
                     r.mu_seq_deg,
@@ -756,9 +839,23 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             }
             let col = |j: usize| per.iter().map(|r| r[j]).collect::<Vec<f64>>();
             let mean = |j: usize| mean_std(&col(j)).0;
+            let ocol = |j: usize| offsets.iter().map(|r| r[j]).collect::<Vec<f64>>();
+            let omean = |j: usize| mean_std(&ocol(j)).0;
+            let adapt_cells = if a.adapt {
+                format!(
+                    " {:.2} | {:.2} | {:.2} | {:.3} → {:.3} |",
+                    omean(0),
+                    omean(1),
+                    omean(2),
+                    omean(3),
+                    omean(4)
+                )
+            } else {
+                String::new()
+            };
             outln!(
                 md,
-                "| {group} | {stem} ({kind}) | {yaw}° | {} | {} | {} | {:.2} | {:.0} | {:.1} | {:.0} | {:.1} | {:.1} | {floor:.2} | {mean_pose:.2} |",
+                "| {group} | {stem} ({kind}) | {yaw}° | {} | {} | {} | {:.2} | {:.0} | {:.1} | {:.0} | {:.1} | {:.1} | {floor:.2} | {mean_pose:.2} |{adapt_cells}",
                 obs.len(),
                 pm(&col(0), 2),
                 pm(&col(1), 2),
@@ -777,6 +874,11 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 "evaluations_per_frame": mean(5), "reinitialisations": mean(6), "flips": mean(7),
                 "floor_deg": floor, "mean_pose_deg": mean_pose,
                 "per_seed": per.iter().map(|r| r.to_vec()).collect::<Vec<_>>(),
+                "adaptation": (a.adapt).then(|| json!({
+                    "offset_rms_deg": mean_std(&ocol(0)), "offset_error_rms_deg": mean_std(&ocol(1)),
+                    "true_offset_rms_deg": omean(2), "fit_cost_before": omean(3), "fit_cost_after": omean(4),
+                    "per_seed": adapted.iter().map(|ad| adaptation_json(model, ad)).collect::<Vec<_>>(),
+                })),
             }));
         }
     }
@@ -788,7 +890,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         &a.out.join("table4.json"),
         &json!({
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
-            "paper_mode": a.paper, "models": a.models, "walk_trials": trial_list(walk_trials),
+            "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": a.temporal_prior, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,
         }),
     )?;

@@ -9,7 +9,7 @@ use haga::mocap::bvh::{BvhOptions, to_bvh_string};
 use haga::render::overlay::pose_overlay;
 use haga::render::{OutlineBuffers, OutlineModel};
 use haga::subspace::MotionSubspace;
-use haga::track::{FrameResult, TrackParams, probe_hypotheses};
+use haga::track::{AdaptDofs, AdaptParams, Adaptation, FrameResult, TrackParams, probe_hypotheses};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde_json::json;
@@ -66,6 +66,25 @@ pub struct Args {
     /// Frames over which the `--hypotheses` compete.
     #[arg(long, default_value_t = 10)]
     probe_frames: usize,
+    /// Weight of the temporal prior: candidates are selected by their cost plus this × their
+    /// mean squared distance from the frame's prediction in step lengths (0: off).
+    #[arg(long)]
+    temporal_prior: Option<f64>,
+    /// Per-sequence posture adaptation (beyond the paper): fit a constant joint-angle offset
+    /// to the first `--adapt-window` frames' tracked poses, then track the whole sequence
+    /// with the adapted model. The offset goes into summary.json.
+    #[arg(long)]
+    adapt: bool,
+    /// Offset updates, each followed by re-tracking.
+    #[arg(long, default_value_t = 1, requires = "adapt")]
+    adapt_passes: usize,
+    /// Frames of the adaptation passes, from the start (0: the whole sequence).
+    #[arg(long, default_value_t = 30, requires = "adapt")]
+    adapt_window: usize,
+    /// DOFs the offset may move: visible (all but wrists, hands, fingers, thumbs), flexion
+    /// (their rx DOFs) or all.
+    #[arg(long, default_value = "visible", requires = "adapt")]
+    adapt_dofs: AdaptDofs,
     /// Colour input: segment every frame against a background first (see `haga segment`).
     /// `--frames` may then also be a video file.
     #[command(flatten)]
@@ -184,11 +203,7 @@ pub fn track_observations(
     let start = std::time::Instant::now();
     let mut frames = Vec::with_capacity(count);
     // Competing hypotheses need the probe frames up front.
-    let probe = if params.hypotheses > 1 {
-        params.probe_frames.min(count)
-    } else {
-        0
-    };
+    let probe = params.probe_len(count);
     let first = (0..probe)
         .map(&mut next_observation)
         .collect::<Result<Vec<_>>>()?;
@@ -212,6 +227,59 @@ pub fn track_observations(
     Ok(Tracked {
         frames,
         seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Adaptation parameters from the `--adapt-*` options.
+pub fn adapt_params(passes: usize, window: usize, dofs: AdaptDofs) -> Result<AdaptParams> {
+    let p = AdaptParams {
+        passes,
+        window: (window > 0).then_some(window),
+        dofs,
+        ..AdaptParams::default()
+    };
+    p.check()?;
+    Ok(p)
+}
+
+/// Tracks observations with posture adaptation ([`haga::track::track_adapted`]), with a
+/// progress bar over every pass; returns the results, the offset and the adapted model.
+pub fn track_adapted_observations(
+    model: &MotionSubspace,
+    params: &TrackParams,
+    adapt: &AdaptParams,
+    seed: u64,
+    observations: &[haga::shape::Observation],
+) -> Result<(Tracked, Adaptation, MotionSubspace)> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let work = adapt.work_frames(observations.len());
+    let bar = crate::progress::bar(work as u64, "tracking with adaptation");
+    let start = std::time::Instant::now();
+    let r =
+        haga::track::track_adapted(model, params, adapt, observations, &mut rng, |_| bar.inc(1))
+            .context("tracking with adaptation")?;
+    bar.finish_and_clear();
+    let tracked = Tracked {
+        frames: r.frames,
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    Ok((tracked, r.adaptation, r.subspace))
+}
+
+/// The adaptation as JSON: the offset per adapted DOF and one entry per update.
+pub fn adaptation_json(model: &MotionSubspace, a: &Adaptation) -> serde_json::Value {
+    let offset: serde_json::Map<String, serde_json::Value> = a
+        .dofs
+        .iter()
+        .map(|&k| (model.dof_names[k].clone(), json!(a.offset[k])))
+        .collect();
+    json!({
+        "offset_deg": offset,
+        "updates": a.steps.iter().map(|s| json!({
+            "cost_before": s.cost_before, "cost_after": s.cost_after,
+            "offset_rms_deg": s.offset_rms_deg, "change_rms_deg": s.change_rms_deg,
+            "evaluations": s.evaluations,
+        })).collect::<Vec<_>>(),
     })
 }
 
@@ -345,6 +413,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     }
     params.hypotheses = args.hypotheses;
     params.probe_frames = args.probe_frames;
+    params.temporal_prior = args.temporal_prior.unwrap_or(params.temporal_prior);
     params.check()?;
     let overlays = args.out.join("overlays");
     std::fs::create_dir_all(&overlays)
@@ -352,33 +421,47 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let outline = OutlineModel::new(&model.skeleton, params.init.fitness.outline);
     let mut buf = OutlineBuffers::default();
     let write_overlays = !args.no_overlays;
-    let tracked = with_threads(args.threads, || {
-        track_observations(
-            &model,
-            params.clone(),
-            args.seed,
-            files.len(),
-            &mut observe_frame,
-            |k, obs, r| {
-                if write_overlays {
-                    write_overlay(&overlays, k, &outline, &mut buf, obs, r)?;
-                }
-                Ok(())
-            },
-        )
-    })?;
-    write_track_outputs(
-        &args.out,
-        &model,
-        &tracked,
-        fps,
-        json!({
-            "model": args.model.display().to_string(),
-            "frames_dir": args.frames.display().to_string(),
-            "seed": args.seed,
-            "paper_mode": args.paper,
-        }),
-    )?;
+    let mut extra = json!({
+        "model": args.model.display().to_string(),
+        "frames_dir": args.frames.display().to_string(),
+        "seed": args.seed,
+        "paper_mode": args.paper,
+    });
+    let tracked = if args.adapt {
+        let adapt = adapt_params(args.adapt_passes, args.adapt_window, args.adapt_dofs)?;
+        let observations = (0..files.len())
+            .map(&mut observe_frame)
+            .collect::<Result<Vec<_>>>()?;
+        let (tracked, adaptation, adapted) = with_threads(args.threads, || {
+            track_adapted_observations(&model, &params, &adapt, args.seed, &observations)
+        })?;
+        if write_overlays {
+            for (k, (obs, r)) in observations.iter().zip(&tracked.frames).enumerate() {
+                write_overlay(&overlays, k, &outline, &mut buf, obs, r)?;
+            }
+        }
+        if let Some(e) = extra.as_object_mut() {
+            e.insert("adaptation".into(), adaptation_json(&adapted, &adaptation));
+        }
+        tracked
+    } else {
+        with_threads(args.threads, || {
+            track_observations(
+                &model,
+                params.clone(),
+                args.seed,
+                files.len(),
+                &mut observe_frame,
+                |k, obs, r| {
+                    if write_overlays {
+                        write_overlay(&overlays, k, &outline, &mut buf, obs, r)?;
+                    }
+                    Ok(())
+                },
+            )
+        })?
+    };
+    write_track_outputs(&args.out, &model, &tracked, fps, extra)?;
     let (fps_done, evals, reinit, flips) = tracked.figures();
     let mut text = String::new();
     outln!(

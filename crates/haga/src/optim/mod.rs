@@ -120,6 +120,11 @@ impl<F: CostFunction> Problem<F> {
         &self.f
     }
 
+    /// Unwraps the function.
+    pub fn into_function(self) -> F {
+        self.f
+    }
+
     /// The wrapped function, mutably.
     pub fn function_mut(&mut self) -> &mut F {
         &mut self.f

@@ -474,6 +474,18 @@ impl MotionSubspace {
             .collect();
     }
 
+    /// The model with its mean pose moved by `offset` (one value per joint DOF): Eq. (1)
+    /// becomes `x = c + δ + U_m x_s`. Basis, training coordinates and key poses are kept, so
+    /// every pose the model produces moves by `δ` (the posture adaptation of
+    /// [`crate::track::adapt`]). `offset` shorter than the DOFs moves only the first ones.
+    pub fn with_offset(&self, offset: &[f64]) -> Self {
+        let mut m = self.clone();
+        for (c, d) in m.mean.iter_mut().zip(offset) {
+            *c += d;
+        }
+        m
+    }
+
     /// Sum of squared distances of the training coordinates to their cluster centres.
     pub fn kmeans_inertia(&self) -> f64 {
         self.coords

@@ -21,6 +21,11 @@
 //! Beyond the paper (all parameters):
 //! * **Prediction**: the search is centred on `x_t + momentum·(x_t − x_{t−1})` (0 gives the
 //!   paper's random walk).
+//! * **Temporal prior** (`temporal_prior`, off by default): candidates — scanned training
+//!   poses included — are selected by their cost plus `temporal_prior ×` their mean squared
+//!   distance from the prediction in step-length units (a Gaussian dynamics prior in MAP
+//!   form; the reported cost stays Eq. 3's).
+//! * **Posture adaptation** for people the subspace has not seen: [`adapt`].
 //! * **Best of recombinant and candidates**: the recombinant of Eq. (14) is evaluated and
 //!   kept unless the single best candidate has a lower cost.
 //! * **Lost track**: a cost above `reinit_factor ×` the median of the last `reinit_window`
@@ -32,6 +37,10 @@
 //! * **Parallelism**: the candidates of one generation are evaluated in parallel (rayon);
 //!   every random number is drawn before, on the caller's RNG, so results do not depend on
 //!   the thread count.
+
+pub mod adapt;
+
+pub use adapt::{AdaptDofs, AdaptParams, AdaptStep, Adaptation, AdaptedTrack, track_adapted};
 
 use crate::estimate::{Estimate, EstimateError, EstimateParams, Twins, estimate, pose_space};
 use crate::fitness::{Fitness, FitnessBuffers};
@@ -84,6 +93,10 @@ pub struct TrackParams {
     pub reinit_window: usize,
     /// Relative cost margin a depth twin must win by to replace the estimate (∞: never).
     pub flip_margin: f64,
+    /// Weight of the temporal prior: candidates are selected by their cost plus this ×
+    /// their mean squared distance from the frame's prediction in step-length units
+    /// (0: none, the paper).
+    pub temporal_prior: f64,
     /// Hypotheses tracked side by side at the start ([`track_sequence`]; 1: one).
     pub hypotheses: usize,
     /// Frames over which the hypotheses compete.
@@ -114,6 +127,7 @@ impl Default for TrackParams {
             reinit_factor: 2.0,
             reinit_window: 9,
             flip_margin: 0.05,
+            temporal_prior: 0.0,
             hypotheses: 1,
             probe_frames: 10,
         }
@@ -133,6 +147,15 @@ impl TrackParams {
             reinit_factor: f64::INFINITY,
             flip_margin: f64::INFINITY,
             ..Self::default()
+        }
+    }
+
+    /// Frames of a sequence of `n` over which hypotheses compete (0 with one hypothesis).
+    pub fn probe_len(&self, n: usize) -> usize {
+        if self.hypotheses > 1 {
+            self.probe_frames.min(n)
+        } else {
+            0
         }
     }
 
@@ -158,6 +181,9 @@ impl TrackParams {
         }
         if !(0.0..=1.0).contains(&self.momentum) {
             return bad("momentum must be in [0, 1]");
+        }
+        if !(self.temporal_prior >= 0.0 && self.temporal_prior.is_finite()) {
+            return bad("the temporal prior's weight must be finite and not negative");
         }
         if self.reinit_factor.is_nan() || self.reinit_factor <= 1.0 || self.flip_margin.is_nan() {
             return bad("reinit_factor must exceed 1; flip_margin must be a number");
@@ -192,6 +218,7 @@ pub struct Tracker<'a> {
     recent: Vec<f64>,
     pool: std::cell::RefCell<Vec<FitnessBuffers>>,
     frames_ahead: usize,
+    prediction: Option<Vec<f64>>,
 }
 
 /// Tracks a whole sequence of observations. With `params.hypotheses > 1`, that many trackers
@@ -206,11 +233,7 @@ pub fn track_sequence<R: Rng + ?Sized>(
     rng: &mut R,
     mut progress: impl FnMut(usize),
 ) -> Result<Vec<FrameResult>, EstimateError> {
-    let probe = if params.hypotheses > 1 {
-        params.probe_frames.min(observations.len())
-    } else {
-        0
-    };
+    let probe = params.probe_len(observations.len());
     let (mut tracker, mut out) = probe_hypotheses(subspace, params, &observations[..probe], rng)?;
     (0..probe).for_each(&mut progress);
     for (i, obs) in observations.iter().enumerate().skip(probe) {
@@ -331,6 +354,7 @@ impl<'a> Tracker<'a> {
             recent: Vec::new(),
             pool: std::cell::RefCell::new(Vec::new()),
             frames_ahead: (ratio.round() as usize).max(1),
+            prediction: None,
         })
     }
 
@@ -410,6 +434,28 @@ impl<'a> Tracker<'a> {
                 }
             });
         out
+    }
+
+    /// The temporal prior's penalty of a state: `temporal_prior ×` the mean squared
+    /// distance from this frame's prediction in step-length units (0 without a prediction).
+    fn penalty(&self, x: &[f64]) -> f64 {
+        let w = self.params.temporal_prior;
+        match (&self.prediction, w > 0.0) {
+            (Some(pred), true) => {
+                let s: f64 = x
+                    .iter()
+                    .zip(pred)
+                    .zip(&self.step)
+                    .enumerate()
+                    .map(|(k, ((a, b), st))| {
+                        let d = if k == 0 { wrap_deg(a - b) } else { a - b };
+                        (d / st.max(1e-9)).powi(2)
+                    })
+                    .sum();
+                w * s / x.len().max(1) as f64
+            }
+            _ => 0.0,
+        }
     }
 
     /// The training motion's change of the coordinates over one sequence frame, from the
@@ -528,6 +574,8 @@ impl<'a> Tracker<'a> {
             })
             .collect();
         let known = centre_cost.is_finite();
+        // Selection uses the cost plus the temporal prior; the pure cost is reported.
+        let pen = |z: &[f64]| self.penalty(&to_state(z));
         let mut costs = self.costs(
             fitness,
             &zs.iter()
@@ -538,8 +586,13 @@ impl<'a> Tracker<'a> {
         if known {
             costs.insert(0, centre_cost);
         }
+        let mut costs: Vec<(f64, f64)> = costs
+            .into_iter()
+            .zip(&zs)
+            .map(|(c, z)| (c + pen(z), c))
+            .collect();
         let mut evals = zs.len() - usize::from(known);
-        let mut seen: Vec<(f64, Vec<f64>)> =
+        let mut seen: Vec<((f64, f64), Vec<f64>)> =
             costs.iter().copied().zip(zs.iter().cloned()).collect();
         // Step 4: AGA evolution of the z vectors.
         for g in 0..p.generations {
@@ -557,15 +610,16 @@ impl<'a> Tracker<'a> {
             );
             evals += children.len();
             for (i, (child, c)) in children.into_iter().zip(cc).enumerate() {
+                let c = (c + pen(&child), c);
                 seen.push((c, child.clone()));
-                if c <= costs[i] {
+                if c.0 <= costs[i].0 {
                     costs[i] = c;
                     zs[i] = child;
                 }
             }
         }
         // Steps 5–6: the μ best vectors give the progress vector (Eqs. 13–14).
-        seen.sort_by(|a, b| a.0.total_cmp(&b.0));
+        seen.sort_by(|a, b| a.0.0.total_cmp(&b.0.0));
         let mut progress = vec![0.0; n];
         for (_, z) in seen.iter().take(p.mu) {
             for (a, b) in progress.iter_mut().zip(z) {
@@ -575,10 +629,10 @@ impl<'a> Tracker<'a> {
         let recombinant = to_state(&progress);
         let rc = self.costs(fitness, std::slice::from_ref(&recombinant))[0];
         evals += 1;
-        if rc <= seen[0].0 {
+        if rc + self.penalty(&recombinant) <= seen[0].0.0 {
             (recombinant, rc, evals)
         } else {
-            (to_state(&seen[0].1), seen[0].0, evals)
+            (to_state(&seen[0].1), seen[0].0.1, evals)
         }
     }
 
@@ -616,6 +670,7 @@ impl<'a> Tracker<'a> {
             }
         }
         self.clamp(&mut centre);
+        self.prediction = Some(centre.clone());
         let (mut cost, mut evals) = (f64::INFINITY, 0);
         if p.scan_every > 0 {
             // Training poses at the predicted heading, to recover from a drifted track.
@@ -627,11 +682,14 @@ impl<'a> Tracker<'a> {
             }
             let c = self.costs(&fitness, &states);
             evals += states.len();
-            let (i, best) = c
+            let (i, _) = c
                 .iter()
+                .zip(&states)
+                .map(|(c, x)| c + self.penalty(x))
                 .enumerate()
-                .min_by(|a, b| a.1.total_cmp(b.1))
-                .map_or((0, f64::INFINITY), |(i, c)| (i, *c));
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or((0, f64::INFINITY), |(i, c)| (i, c));
+            let best = c.get(i).copied().unwrap_or(f64::INFINITY);
             centre = states.swap_remove(i);
             cost = best;
         }
@@ -784,6 +842,13 @@ mod tests {
             ..TrackParams::default()
         };
         assert!(p.check().is_err());
+        for w in [-1.0, f64::NAN, f64::INFINITY] {
+            let p = TrackParams {
+                temporal_prior: w,
+                ..TrackParams::default()
+            };
+            assert!(p.check().is_err(), "temporal prior {w} accepted");
+        }
         assert!(TrackParams::default().check().is_ok());
     }
 }
