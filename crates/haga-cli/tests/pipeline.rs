@@ -113,6 +113,24 @@ fn estimate_track_and_eval_work_end_to_end() {
     assert!(offset.contains_key("lfemur.rx") && !offset.contains_key("rhand.rz"));
     assert_eq!(s["adaptation"]["updates"].as_array().unwrap().len(), 1);
     assert!(d.join("ad/overlays/frame_00010.png").exists());
+    // Smoothing is on by default and recorded; --smooth 0 gives the raw track.
+    track(
+        d,
+        "frames",
+        "raw",
+        &["--threads", "1", "--seed", "3", "--smooth", "0"],
+    )
+    .success();
+    assert_ne!(a, std::fs::read(d.join("raw/track.amc")).unwrap());
+    let sigma = |out: &str| -> f64 {
+        let s: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join(out).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        s["smoothing_sigma_frames"].as_f64().unwrap()
+    };
+    assert_eq!((sigma("t1"), sigma("raw")), (1.5, 0.0));
+    track(d, "frames", "bad", &["--smooth", "-1"]).code(2);
     // The adaptation options need --adapt.
     track(d, "frames", "bad", &["--adapt-window", "4"]).code(2);
     for f in [

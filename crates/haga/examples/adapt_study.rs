@@ -1,4 +1,11 @@
-//! Study: where the cross-subject posture offset lives and whether the fitness sees it.
+//! Study for issue 9: where another subject's posture offset lives and whether the fitness
+//! sees it. Learns a subspace from a training trial, renders a test trial (30 Hz, side view,
+//! noise 1) with the independent renderer, and prints the largest DOFs of the true offset
+//! (test mean pose − model mean), the subspace floor with the true offset applied to several
+//! DOF sets, and the mean Eq. (3) cost at the true global rotation of the floor pose, the
+//! offset-corrected floor pose and the true pose (on the model's and on its own skeleton).
+//!
+//! Run: `cargo run --release -p haga --example adapt_study -- 07.asf 07_01.amc 35.asf 35_01.amc`
 use haga::fitness::{Fitness, FitnessBuffers, FitnessParams};
 use haga::metrics::{joint_error_deg, mean_std};
 use haga::mocap::{Motion, Skeleton};
@@ -10,8 +17,9 @@ use rand::SeedableRng;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let d = haga::data::locate_data(None)?;
-    let (tasf, tamc) = (args[0].as_str(), args[1].as_str());
-    let (asf, amc) = (args[2].as_str(), args[3].as_str());
+    let [tasf, tamc, asf, amc] = args.as_slice() else {
+        return Err("usage: adapt_study TRAIN.asf TRAIN.amc TEST.asf TEST.amc".into());
+    };
     let st = Skeleton::from_asf_file(d.join("cmu").join(tasf))?;
     let train = Motion::from_amc_file(d.join("cmu").join(tamc), &st)?;
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);

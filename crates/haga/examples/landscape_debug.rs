@@ -1,10 +1,10 @@
 //! The landscape check of issue 5 at one noise level: per tested frame the best training
 //! pick and pose distances, then the summary.
 //!
-//! Run: `cargo run --release -p haga --example landscape_debug -- NOISE`
+//! Run: `cargo run --release -p haga --example landscape_debug -- NOISE [COST]` with COST
+//! `paper` (default), `symmetric` or `assignment`.
 use haga::mocap::{Motion, Skeleton};
-use haga::render::silhouette::ViewParams;
-use haga::shape::landscape::landscape;
+use haga::shape::landscape::{LandscapeParams, landscape};
 use haga::subspace::{SubspaceParams, TrainingSet};
 use rand::SeedableRng;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -19,8 +19,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .nth(1)
         .map(|s| s.parse().unwrap_or(0))
         .unwrap_or(0);
+    let mut params = LandscapeParams {
+        noise,
+        ..LandscapeParams::default()
+    };
+    if let Some(c) = std::env::args().nth(2) {
+        params.fitness.cost = c.parse()?;
+    }
     let t = std::time::Instant::now();
-    let r = landscape(&skel, &walk, &sub, &ViewParams::default(), noise, 1, 8, 4)?;
+    let r = landscape(&skel, &walk, &sub, &params)?;
     let el = t.elapsed().as_secs_f64();
     let dist = |a: &[f64], b: &[f64]| {
         a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum::<f64>() / a.len() as f64

@@ -250,6 +250,40 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "observations {obs_ms:.0} ms, tracker {track_ms:.0} ms (first frame {:.0} ms)",
         0.0
     );
+    if let Some(sigma) = std::env::var("SMOOTH")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+    {
+        let r = (3.0 * sigma).ceil() as isize;
+        let w: Vec<f64> = (-r..=r)
+            .map(|k| (-(k * k) as f64 / (2.0 * sigma * sigma)).exp())
+            .collect();
+        let n = est.len() as isize;
+        let smoothed: Vec<_> = (0..n)
+            .map(|t| {
+                let mut p = est[t as usize].clone();
+                let mut acc = vec![0.0; p.joints.len()];
+                let mut ws = 0.0;
+                for (j, k) in (-r..=r).enumerate() {
+                    let u = t + k;
+                    if u < 0 || u >= n {
+                        continue;
+                    }
+                    for (a, b) in acc.iter_mut().zip(&est[u as usize].joints) {
+                        *a += w[j] * b;
+                    }
+                    ws += w[j];
+                }
+                p.joints = acc.iter().map(|a| a / ws).collect();
+                p
+            })
+            .collect();
+        let rep = evaluate(&skel, &seq.truth_camera, &smoothed)?;
+        println!(
+            "smoothed sigma {sigma}: mu {:.2} raw, {:.2} LR",
+            rep.mu_seq_deg, rep.mu_seq_lr_deg
+        );
+    }
     let rep = evaluate(&skel, &seq.truth_camera, &est)?;
     let (floor, mean) = reference_errors(&sub, &seq.truth);
     println!(

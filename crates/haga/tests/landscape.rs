@@ -8,8 +8,7 @@
 mod common;
 
 use haga::mocap::{Motion, Skeleton};
-use haga::render::silhouette::ViewParams;
-use haga::shape::landscape::landscape;
+use haga::shape::landscape::{LandscapeParams, landscape};
 use haga::subspace::{SubspaceParams, TrainingSet};
 use rand::SeedableRng;
 
@@ -24,7 +23,7 @@ fn best_training_pose_is_the_true_frame_or_its_twin() {
             &mut rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1),
         )
         .unwrap();
-    let r = landscape(&skel, &walk, &sub, &ViewParams::default(), 0, 1, 8, 4).unwrap();
+    let r = landscape(&skel, &walk, &sub, &LandscapeParams::default()).unwrap();
     eprintln!(
         "noise 0: {} frames; by frame index: strict {:.1} %, twin-tolerant {:.1} %; \
          cycle-aware: strict {:.1} %, twin-tolerant {:.1} %; best pose off by {:.2}° on \

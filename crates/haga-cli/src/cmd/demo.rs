@@ -5,12 +5,12 @@
 use super::Context;
 use super::eval::{report_json, report_text, write_plots};
 use super::track::{
-    track_observations, track_params, with_threads, write_overlay, write_track_outputs,
+    OverlaySource, smoothing, track_observations, track_params, with_threads, write_overlays,
+    write_track_outputs,
 };
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result};
 use haga::metrics::{evaluate, reference_errors};
-use haga::render::{OutlineBuffers, OutlineModel};
 use haga::shape::{Observation, ObserveParams};
 use haga::subspace::{SubspaceParams, TrainingSet};
 use haga::synthetic::{SequenceParams, render_sequence};
@@ -97,12 +97,9 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     //    compared with subject 35's (the same CMU DOF layout).
     let params = track_params(args.paper, seq.frame_rate, None, None, None, None);
     let track_dir = args.out.join("track");
-    let overlays = track_dir.join("overlays");
-    std::fs::create_dir_all(&overlays)
-        .with_context(|| format!("creating {}", overlays.display()))?;
-    let outline = OutlineModel::new(&model.skeleton, params.init.fitness.outline);
-    let mut buf = OutlineBuffers::default();
-    let tracked = with_threads(args.threads, || {
+    let sigma = smoothing(None, args.paper)?;
+    let mut sources: Vec<OverlaySource> = Vec::new();
+    let mut tracked = with_threads(args.threads, || {
         track_observations(
             &model,
             params.clone(),
@@ -112,20 +109,31 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
                 Observation::from_mask(&seq.masks[k], &ObserveParams::default())
                     .with_context(|| format!("frame {}", k + 1))
             },
-            |k, obs, r| write_overlay(&overlays, k, &outline, &mut buf, obs, r),
+            |_, obs, _| {
+                sources.push(obs.into());
+                Ok(())
+            },
         )
     })?;
+    haga::track::smooth_track(&model, &mut tracked.frames, sigma);
+    write_overlays(
+        &track_dir.join("overlays"),
+        &model,
+        &params,
+        &sources,
+        &tracked.frames,
+    )?;
     write_track_outputs(
         &track_dir,
         &model,
         &tracked,
         seq.frame_rate,
-        json!({"seed": args.seed, "paper_mode": args.paper}),
+        json!({"seed": args.seed, "paper_mode": args.paper, "smoothing_sigma_frames": sigma}),
     )?;
     let (fps, evals, reinit, flips) = tracked.figures();
     outln!(
         text,
-        "3. tracked them at {fps:.1} frames per second ({evals:.0} evaluations per frame, {reinit} re-initialisations, {flips} flips): {}/track.amc, track.bvh, track.csv, overlays/",
+        "3. tracked them at {fps:.1} frames per second (smoothed over σ = {sigma} frames) ({evals:.0} evaluations per frame, {reinit} re-initialisations, {flips} flips): {}/track.amc, track.bvh, track.csv, overlays/",
         track_dir.display()
     );
     // 4. Evaluate.

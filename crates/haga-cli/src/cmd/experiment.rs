@@ -126,6 +126,10 @@ pub struct Table4Args {
     /// offset (truth mean pose − model mean over the adapted DOFs).
     #[arg(long)]
     adapt: bool,
+    /// Offline smoothing σ in frames (see `haga track --smooth`; default 1.5, off with
+    /// `--paper`).
+    #[arg(long)]
+    smooth: Option<f64>,
     /// Weight of the tracker's temporal prior (see `haga track --temporal-prior`).
     #[arg(long)]
     temporal_prior: Option<f64>,
@@ -688,6 +692,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         bail!("--seeds and --every must be at least 1");
     }
     let views = parse_views(&a.views)?;
+    let sigma = super::track::smoothing(a.smooth, a.paper)?;
     let multi = a.models != "paper";
     let (walk_trials, run_trials) = match a.models.as_str() {
         "all-trials" => (WALK_ALL, RUN_ALL),
@@ -705,7 +710,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     let mut md = String::new();
     outln!(
         md,
-        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{}; walking model from {} (m = {}), running model from {} (m = {}).{}\n",
+        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{}, smoothed over σ = {} frames; walking model from {} (m = {}), running model from {} (m = {}).{}\n",
         a.every,
         haga::mocap::CMU_FRAME_RATE / a.every as f64,
         a.noise,
@@ -720,6 +725,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         } else {
             ""
         },
+        sigma,
         trial_names(walk_trials),
         walk.dim(),
         trial_names(run_trials),
@@ -768,15 +774,15 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 .collect::<Result<_>>()?;
             let (floor, mean_pose) = reference_errors(model, &seq.truth);
             let mut per: Vec<[f64; 8]> = Vec::new();
-            let mut adapted: Vec<haga::track::Adaptation> = Vec::new();
+            let mut adaptations: Vec<haga::track::Adaptation> = Vec::new();
             // Per seed: δ RMS, δ error, true δ RMS, fit cost before, after.
             let mut offsets: Vec<[f64; 5]> = Vec::new();
             for seed in 1..=a.seeds {
                 let mut params = track_params(a.paper, seq.frame_rate, None, None, None, None);
                 params.temporal_prior = a.temporal_prior.unwrap_or(params.temporal_prior);
                 params.check()?;
-                let tracked = if a.adapt {
-                    let (tracked, adaptation, _) = with_threads(a.threads, || {
+                let (mut tracked, used) = if a.adapt {
+                    let (tracked, adaptation, adapted) = with_threads(a.threads, || {
                         track_adapted_observations(
                             model,
                             &params,
@@ -785,10 +791,10 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                             &obs,
                         )
                     })?;
-                    adapted.push(adaptation);
-                    tracked
+                    adaptations.push(adaptation);
+                    (tracked, adapted)
                 } else {
-                    with_threads(a.threads, || {
+                    let tracked = with_threads(a.threads, || {
                         track_observations(
                             model,
                             params,
@@ -797,12 +803,14 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                             |k| Ok(obs[k].clone()),
                             |_, _, _| Ok(()),
                         )
-                    })?
+                    })?;
+                    (tracked, model.clone())
                 };
+                haga::track::smooth_track(&used, &mut tracked.frames, sigma);
                 let est = tracked.motion(seq.frame_rate);
                 let r = evaluate(&skel, &seq.truth_camera, &est.frames)?;
                 let (fps, evals, reinit, flips) = tracked.figures();
-                if let Some(ad) = adapted.last().filter(|_| a.adapt) {
+                if let Some(ad) = adaptations.last().filter(|_| a.adapt) {
                     let truth = true_offset(model, &skel, &seq.truth, &ad.dofs, r.lr_mirrored)?;
                     let n = ad.dofs.len().max(1) as f64;
                     let rms = |v: &mut dyn Iterator<Item = f64>| {
@@ -877,7 +885,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 "adaptation": (a.adapt).then(|| json!({
                     "offset_rms_deg": mean_std(&ocol(0)), "offset_error_rms_deg": mean_std(&ocol(1)),
                     "true_offset_rms_deg": omean(2), "fit_cost_before": omean(3), "fit_cost_after": omean(4),
-                    "per_seed": adapted.iter().map(|ad| adaptation_json(model, ad)).collect::<Vec<_>>(),
+                    "per_seed": adaptations.iter().map(|ad| adaptation_json(model, ad)).collect::<Vec<_>>(),
                 })),
             }));
         }
@@ -890,7 +898,8 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         &a.out.join("table4.json"),
         &json!({
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
-            "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": a.temporal_prior, "models": a.models, "walk_trials": trial_list(walk_trials),
+            "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": a.temporal_prior,
+            "smoothing_sigma_frames": sigma, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,
         }),
     )?;

@@ -66,6 +66,10 @@ pub struct Args {
     /// Frames over which the `--hypotheses` compete.
     #[arg(long, default_value_t = 10)]
     probe_frames: usize,
+    /// Offline smoothing: Gaussian σ in frames over the tracked headings and coordinates,
+    /// never across a re-initialisation or flip (default 1.5; 0 or `--paper`: off).
+    #[arg(long)]
+    smooth: Option<f64>,
     /// Weight of the temporal prior: candidates are selected by their cost plus this × their
     /// mean squared distance from the frame's prediction in step lengths (0: off).
     #[arg(long)]
@@ -334,21 +338,62 @@ pub fn write_track_outputs(
     Ok(())
 }
 
-/// Writes `dir/frame_{k+1:05}.png`: the estimate's outline and skeleton over the mask.
-pub fn write_overlay(
-    dir: &Path,
-    k: usize,
-    outline: &OutlineModel,
-    buf: &mut OutlineBuffers,
-    obs: &haga::shape::Observation,
-    r: &FrameResult,
-) -> Result<()> {
-    let img = pose_overlay(outline, &r.estimate.pose(), &obs.mask, &obs.points, buf)?;
-    write_output(
-        &dir.join(format!("frame_{:05}.png", k + 1)),
-        &crate::images::png_bytes(&img)?,
-    )
+/// What an overlay needs of an observation, kept until the final poses are known.
+#[derive(Debug, Clone)]
+pub struct OverlaySource {
+    mask: image::GrayImage,
+    points: Vec<[f64; 2]>,
 }
+
+impl From<&haga::shape::Observation> for OverlaySource {
+    fn from(o: &haga::shape::Observation) -> Self {
+        Self {
+            mask: o.mask.clone(),
+            points: o.points.clone(),
+        }
+    }
+}
+
+/// Writes `dir/frame_{k:05}.png` for every frame: the estimate's outline and skeleton over
+/// the mask.
+pub fn write_overlays(
+    dir: &Path,
+    model: &MotionSubspace,
+    params: &TrackParams,
+    sources: &[OverlaySource],
+    frames: &[FrameResult],
+) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let outline = OutlineModel::new(&model.skeleton, params.init.fitness.outline);
+    let mut buf = OutlineBuffers::default();
+    for (k, (src, r)) in sources.iter().zip(frames).enumerate() {
+        let img = pose_overlay(
+            &outline,
+            &r.estimate.pose(),
+            &src.mask,
+            &src.points,
+            &mut buf,
+        )?;
+        write_output(
+            &dir.join(format!("frame_{:05}.png", k + 1)),
+            &crate::images::png_bytes(&img)?,
+        )?;
+    }
+    Ok(())
+}
+
+/// The smoothing σ of `--smooth` (default 1.5 frames, off in paper mode).
+pub fn smoothing(smooth: Option<f64>, paper: bool) -> Result<f64> {
+    match smooth {
+        Some(s) if s.is_finite() && s >= 0.0 => Ok(s),
+        Some(s) => bail!("--smooth must be a number of frames ≥ 0, got {s}"),
+        None if paper => Ok(0.0),
+        None => Ok(DEFAULT_SMOOTHING),
+    }
+}
+
+/// Default σ of the offline smoother in frames.
+pub const DEFAULT_SMOOTHING: f64 = 1.5;
 
 /// Builds the thread pool of `--threads` (the global one when absent).
 pub fn with_threads<T>(threads: Option<usize>, f: impl FnOnce() -> Result<T> + Send) -> Result<T>
@@ -415,19 +460,20 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     params.probe_frames = args.probe_frames;
     params.temporal_prior = args.temporal_prior.unwrap_or(params.temporal_prior);
     params.check()?;
+    let sigma = smoothing(args.smooth, args.paper)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let overlays = args.out.join("overlays");
-    std::fs::create_dir_all(&overlays)
-        .with_context(|| format!("creating {}", overlays.display()))?;
-    let outline = OutlineModel::new(&model.skeleton, params.init.fitness.outline);
-    let mut buf = OutlineBuffers::default();
-    let write_overlays = !args.no_overlays;
+    let want_overlays = !args.no_overlays;
+    let mut sources: Vec<OverlaySource> = Vec::new();
     let mut extra = json!({
         "model": args.model.display().to_string(),
         "frames_dir": args.frames.display().to_string(),
         "seed": args.seed,
         "paper_mode": args.paper,
+        "smoothing_sigma_frames": sigma,
     });
-    let tracked = if args.adapt {
+    let (mut tracked, used_model) = if args.adapt {
         let adapt = adapt_params(args.adapt_passes, args.adapt_window, args.adapt_dofs)?;
         let observations = (0..files.len())
             .map(&mut observe_frame)
@@ -435,32 +481,35 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         let (tracked, adaptation, adapted) = with_threads(args.threads, || {
             track_adapted_observations(&model, &params, &adapt, args.seed, &observations)
         })?;
-        if write_overlays {
-            for (k, (obs, r)) in observations.iter().zip(&tracked.frames).enumerate() {
-                write_overlay(&overlays, k, &outline, &mut buf, obs, r)?;
-            }
+        if want_overlays {
+            sources = observations.iter().map(OverlaySource::from).collect();
         }
         if let Some(e) = extra.as_object_mut() {
             e.insert("adaptation".into(), adaptation_json(&adapted, &adaptation));
         }
-        tracked
+        (tracked, adapted)
     } else {
-        with_threads(args.threads, || {
+        let tracked = with_threads(args.threads, || {
             track_observations(
                 &model,
                 params.clone(),
                 args.seed,
                 files.len(),
                 &mut observe_frame,
-                |k, obs, r| {
-                    if write_overlays {
-                        write_overlay(&overlays, k, &outline, &mut buf, obs, r)?;
+                |_, obs, _| {
+                    if want_overlays {
+                        sources.push(obs.into());
                     }
                     Ok(())
                 },
             )
-        })?
+        })?;
+        (tracked, model.clone())
     };
+    haga::track::smooth_track(&used_model, &mut tracked.frames, sigma);
+    if want_overlays {
+        write_overlays(&overlays, &used_model, &params, &sources, &tracked.frames)?;
+    }
     write_track_outputs(&args.out, &model, &tracked, fps, extra)?;
     let (fps_done, evals, reinit, flips) = tracked.figures();
     let mut text = String::new();
@@ -477,7 +526,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         text,
         "wrote {}/track.amc, track.bvh, track.csv, summary.json{}",
         args.out.display(),
-        if write_overlays { ", overlays/" } else { "" }
+        if want_overlays { ", overlays/" } else { "" }
     );
     super::print_stdout(&text)?;
     Ok(Outcome::Ok)

@@ -45,18 +45,53 @@ pub struct LandscapeReport {
     pub picks: Vec<(usize, usize, usize)>,
 }
 
-/// Runs the check on `motion` (the subspace's training motion), every `every`-th frame.
-#[allow(clippy::too_many_arguments)]
+/// Settings of the check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LandscapeParams {
+    /// The camera (default: side view).
+    pub view: ViewParams,
+    /// Noise level 0–3 of the rendered silhouettes.
+    pub noise: u8,
+    /// Seed of the noise.
+    pub seed: u64,
+    /// Test every `every`-th frame.
+    pub every: usize,
+    /// Frames a pick may be off by.
+    pub tolerance: usize,
+    /// The fitness (default: the paper's Eq. 3).
+    pub fitness: FitnessParams,
+}
+
+impl Default for LandscapeParams {
+    /// Side view, noise 0, seed 1, every 8th frame, 4 frames' tolerance, the paper's cost.
+    fn default() -> Self {
+        Self {
+            view: ViewParams::default(),
+            noise: 0,
+            seed: 1,
+            every: 8,
+            tolerance: 4,
+            fitness: FitnessParams::default(),
+        }
+    }
+}
+
+/// Runs the check on `motion` (the subspace's training motion).
 pub fn landscape(
     skeleton: &Skeleton,
     motion: &Motion,
     subspace: &MotionSubspace,
-    view: &ViewParams,
-    noise: u8,
-    seed: u64,
-    every: usize,
-    tolerance: usize,
+    params: &LandscapeParams,
 ) -> crate::Result<LandscapeReport> {
+    let LandscapeParams {
+        view,
+        noise,
+        seed,
+        every,
+        tolerance,
+        fitness,
+    } = params.clone();
+    let view = &view;
     let fk = Kinematics::new(skeleton);
     let mirror = Mirror::new(skeleton)?;
     let renderer = SilhouetteRenderer::new(skeleton);
@@ -72,7 +107,7 @@ pub fn landscape(
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed ^ f as u64);
         let mask = add_noise(&mask, noise, &mut rng);
         let obs = Observation::from_mask(&mask, &ObserveParams::default())?;
-        let fit = Fitness::new(subspace, &obs, FitnessParams::default());
+        let fit = Fitness::new(subspace, &obs, fitness);
         let global = cam.pose_in_view(&pose, &fk).root_rotation;
         let mut best = (f64::INFINITY, 0);
         for (u, cand) in motion.frames.iter().enumerate() {

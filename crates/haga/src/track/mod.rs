@@ -26,6 +26,7 @@
 //!   distance from the prediction in step-length units (a Gaussian dynamics prior in MAP
 //!   form; the reported cost stays Eq. 3's).
 //! * **Posture adaptation** for people the subspace has not seen: [`adapt`].
+//! * **Offline smoothing** of a tracked sequence: [`smooth`].
 //! * **Best of recombinant and candidates**: the recombinant of Eq. (14) is evaluated and
 //!   kept unless the single best candidate has a lower cost.
 //! * **Lost track**: a cost above `reinit_factor ×` the median of the last `reinit_window`
@@ -39,8 +40,13 @@
 //!   the thread count.
 
 pub mod adapt;
+pub mod smooth;
 
-pub use adapt::{AdaptDofs, AdaptParams, AdaptStep, Adaptation, AdaptedTrack, track_adapted};
+pub use adapt::{
+    AdaptDofs, AdaptParams, AdaptStep, Adaptation, AdaptedTrack, OffsetFrame, fit_offset,
+    track_adapted,
+};
+pub use smooth::smooth_track;
 
 use crate::estimate::{Estimate, EstimateError, EstimateParams, Twins, estimate, pose_space};
 use crate::fitness::{Fitness, FitnessBuffers};
