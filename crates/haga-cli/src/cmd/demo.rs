@@ -133,7 +133,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let (fps, evals, reinit, flips) = tracked.figures();
     outln!(
         text,
-        "3. tracked them at {fps:.1} frames per second (smoothed over σ = {sigma} frames) ({evals:.0} evaluations per frame, {reinit} re-initialisations, {flips} flips): {}/track.amc, track.bvh, track.csv, overlays/",
+        "3. tracked them at {fps:.1} frames per second ({evals:.0} evaluations per frame, {reinit} re-initialisations, {flips} flips; smoothed over σ = {sigma} frames): {}/track.amc, track.bvh, track.csv, overlays/",
         track_dir.display()
     );
     // 4. Evaluate.
