@@ -130,6 +130,9 @@ pub struct Table4Args {
     /// `--paper`).
     #[arg(long)]
     smooth: Option<f64>,
+    /// Evaluations of the tracker's HAGA initialisation (see `haga track --init-budget`).
+    #[arg(long)]
+    init_budget: Option<usize>,
     /// Weight of the tracker's temporal prior (see `haga track --temporal-prior`).
     #[arg(long)]
     temporal_prior: Option<f64>,
@@ -778,7 +781,8 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             // Per seed: δ RMS, δ error, true δ RMS, fit cost before, after.
             let mut offsets: Vec<[f64; 5]> = Vec::new();
             for seed in 1..=a.seeds {
-                let mut params = track_params(a.paper, seq.frame_rate, None, None, None, None);
+                let mut params =
+                    track_params(a.paper, seq.frame_rate, None, None, None, a.init_budget);
                 params.temporal_prior = a.temporal_prior.unwrap_or(params.temporal_prior);
                 params.check()?;
                 let (mut tracked, used) = if a.adapt {
@@ -899,7 +903,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         &json!({
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": a.temporal_prior,
-            "smoothing_sigma_frames": sigma, "models": a.models, "walk_trials": trial_list(walk_trials),
+            "smoothing_sigma_frames": sigma, "init_budget": a.init_budget, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,
         }),
     )?;
