@@ -130,6 +130,10 @@ fn estimate_track_and_eval_work_end_to_end() {
         s["smoothing_sigma_frames"].as_f64().unwrap()
     };
     assert_eq!((sigma("t1"), sigma("raw")), (1.5, 0.0));
+    // The default σ is the same 0.05 s of motion at any frame rate.
+    let args = ["--init-budget", "300", "--no-overlays", "--fps", "120"];
+    track(d, "frames", "f120", &args).success();
+    assert_eq!(sigma("f120"), 6.0);
     track(d, "frames", "bad", &["--smooth", "-1"]).code(2);
     // The adaptation options need --adapt.
     track(d, "frames", "bad", &["--adapt-window", "4"]).code(2);

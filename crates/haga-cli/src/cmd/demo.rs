@@ -97,7 +97,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     //    compared with subject 35's (the same CMU DOF layout).
     let params = track_params(args.paper, seq.frame_rate, None, None, None, None);
     let track_dir = args.out.join("track");
-    let sigma = smoothing(None, args.paper)?;
+    let sigma = smoothing(None, args.paper, seq.frame_rate)?;
     let mut sources: Vec<OverlaySource> = Vec::new();
     let mut tracked = with_threads(args.threads, || {
         track_observations(

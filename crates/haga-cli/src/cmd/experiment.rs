@@ -126,8 +126,8 @@ pub struct Table4Args {
     /// offset (truth mean pose − model mean over the adapted DOFs).
     #[arg(long)]
     adapt: bool,
-    /// Offline smoothing σ in frames (see `haga track --smooth`; default 1.5, off with
-    /// `--paper`).
+    /// Offline smoothing σ in frames (see `haga track --smooth`; default 0.05 s of motion,
+    /// 1.5 frames at 30 Hz; off with `--paper`).
     #[arg(long)]
     smooth: Option<f64>,
     /// Evaluations of the tracker's HAGA initialisation (see `haga track --init-budget`).
@@ -695,7 +695,11 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         bail!("--seeds and --every must be at least 1");
     }
     let views = parse_views(&a.views)?;
-    let sigma = super::track::smoothing(a.smooth, a.paper)?;
+    let sigma = super::track::smoothing(
+        a.smooth,
+        a.paper,
+        haga::mocap::CMU_FRAME_RATE / a.every as f64,
+    )?;
     let multi = a.models != "paper";
     let (walk_trials, run_trials) = match a.models.as_str() {
         "all-trials" => (WALK_ALL, RUN_ALL),

@@ -67,7 +67,8 @@ pub struct Args {
     #[arg(long, default_value_t = 10)]
     probe_frames: usize,
     /// Offline smoothing: Gaussian σ in frames over the tracked headings and coordinates,
-    /// never across a re-initialisation or flip (default 1.5; 0 or `--paper`: off).
+    /// never across a re-initialisation or flip (default 0.05 s of motion: 1.5 frames at
+    /// 30 Hz, 6 at 120 Hz; 0 or `--paper`: off).
     #[arg(long)]
     smooth: Option<f64>,
     /// Weight of the temporal prior: candidates are selected by their cost plus this × their
@@ -382,17 +383,19 @@ pub fn write_overlays(
     Ok(())
 }
 
-/// The smoothing σ of `--smooth` (default 1.5 frames, off in paper mode).
-pub fn smoothing(smooth: Option<f64>, paper: bool) -> Result<f64> {
+/// The smoothing σ in frames of `--smooth` for a sequence at `frame_rate` Hz (default
+/// [`DEFAULT_SMOOTHING`] frames at 30 Hz, scaled to the rate: the same 0.05 s of motion at
+/// any rate; off in paper mode).
+pub fn smoothing(smooth: Option<f64>, paper: bool, frame_rate: f64) -> Result<f64> {
     match smooth {
         Some(s) if s.is_finite() && s >= 0.0 => Ok(s),
         Some(s) => bail!("--smooth must be a number of frames ≥ 0, got {s}"),
         None if paper => Ok(0.0),
-        None => Ok(DEFAULT_SMOOTHING),
+        None => Ok(DEFAULT_SMOOTHING * frame_rate / 30.0),
     }
 }
 
-/// Default σ of the offline smoother in frames.
+/// Default σ of the offline smoother in frames of a 30 Hz sequence.
 pub const DEFAULT_SMOOTHING: f64 = 1.5;
 
 /// Builds the thread pool of `--threads` (the global one when absent).
@@ -460,7 +463,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     params.probe_frames = args.probe_frames;
     params.temporal_prior = args.temporal_prior.unwrap_or(params.temporal_prior);
     params.check()?;
-    let sigma = smoothing(args.smooth, args.paper)?;
+    let sigma = smoothing(args.smooth, args.paper, fps)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let overlays = args.out.join("overlays");
