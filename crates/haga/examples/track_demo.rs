@@ -115,11 +115,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let test = Motion::from_amc_file(d.join("cmu").join(amc), &skel)?;
     let seq = render_sequence(&skel, &test, &sp)?;
     if let Some(ap) = ap {
-        let obs: Vec<Observation> = seq
-            .masks
-            .iter()
-            .map(|m| Observation::from_mask(m, &ObserveParams::default()))
-            .collect::<Result<_, _>>()?;
+        let obs = observe_all(&seq)?;
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
         let t0 = std::time::Instant::now();
         let r = haga::track::track_adapted(&sub, &tp, &ap, &obs, &mut rng, |_| {})?;
@@ -171,11 +167,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         return Ok(());
     }
     if tp.hypotheses > 1 {
-        let obs: Vec<Observation> = seq
-            .masks
-            .iter()
-            .map(|m| Observation::from_mask(m, &ObserveParams::default()))
-            .collect::<Result<_, _>>()?;
+        let obs = observe_all(&seq)?;
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
         let t0 = std::time::Instant::now();
         let frames = haga::track::track_sequence(&sub, &tp, &obs, &mut rng, |_| {})?;
@@ -302,4 +294,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         mean
     );
     Ok(())
+}
+
+/// The observations of every frame of a rendered sequence.
+fn observe_all(
+    seq: &haga::synthetic::Sequence,
+) -> Result<Vec<Observation>, haga::shape::ShapeError> {
+    seq.masks
+        .iter()
+        .map(|m| Observation::from_mask(m, &ObserveParams::default()))
+        .collect()
 }

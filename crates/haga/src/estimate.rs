@@ -445,14 +445,8 @@ mod tests {
     fn parallel_restarts_equal_sequential_ones_at_any_thread_count() {
         use crate::render::silhouette::{SilhouetteRenderer, ViewParams, sequence_camera};
         use crate::shape::ObserveParams;
-        let d = crate::data::locate_data(None).unwrap();
-        let s = crate::mocap::Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
-        let m = crate::mocap::Motion::from_amc_file(d.join("cmu/07_01.amc"), &s).unwrap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
-        let train = crate::subspace::TrainingSet::whole("07_01", &s, &m);
-        let sub = crate::subspace::SubspaceParams::default()
-            .fit(&[train], &mut rng)
-            .unwrap();
+        let (s, m, sub) = crate::test_support::walking_07_01(&mut rng);
         let (cam, _) = sequence_camera(&s, &m.frames, &ViewParams::default()).unwrap();
         let pose = crate::render::silhouette::staged_pose(&m.frames[40], true);
         let mask = SilhouetteRenderer::new(&s).render(&pose, &cam).unwrap();

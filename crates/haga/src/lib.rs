@@ -31,4 +31,7 @@ pub mod subspace;
 pub mod synthetic;
 pub mod track;
 
+#[cfg(test)]
+mod test_support;
+
 pub use error::{Error, Result};

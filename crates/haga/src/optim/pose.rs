@@ -149,16 +149,8 @@ mod tests {
 
     #[test]
     fn encode_decode_round_trip() {
-        let d = crate::data::locate_data(None).unwrap();
-        let s = crate::mocap::Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
-        let m = crate::mocap::Motion::from_amc_file(d.join("cmu/07_01.amc"), &s).unwrap();
         let mut rng = <rand_xoshiro::Xoshiro256PlusPlus as rand::SeedableRng>::seed_from_u64(1);
-        let sub = crate::subspace::SubspaceParams::default()
-            .fit(
-                &[crate::subspace::TrainingSet::whole("w", &s, &m)],
-                &mut rng,
-            )
-            .unwrap();
+        let (_, _, sub) = crate::test_support::walking_07_01(&mut rng);
         let space = PoseSpace::new(&sub);
         assert_eq!(space.dim(), 8);
         let xs = sub.coords[17].clone();

@@ -380,6 +380,15 @@ pub fn fit_offset<R: Rng + ?Sized>(
     Ok((offset, step))
 }
 
+/// An offset over `dofs` as a vector over all `n` joint DOFs (zero elsewhere).
+fn full_offset(n: usize, dofs: &[usize], offset: &[f64]) -> Vec<f64> {
+    let mut full = vec![0.0; n];
+    for (&k, d) in dofs.iter().zip(offset) {
+        full[k] = *d;
+    }
+    full
+}
+
 /// `count` indices spread evenly over `0..n`.
 fn spread(n: usize, count: usize) -> Vec<usize> {
     let k = count.min(n).max(1);
@@ -438,11 +447,7 @@ pub fn track_adapted<R: Rng + ?Sized>(
             rng,
         )?;
         offset = next;
-        let mut full = vec![0.0; subspace.dofs()];
-        for (&k, d) in dofs.iter().zip(&offset) {
-            full[k] = *d;
-        }
-        model = subspace.with_offset(&full);
+        model = subspace.with_offset(&full_offset(subspace.dofs(), &dofs, &offset));
         let fit_evals = step.evaluations;
         steps.push(step);
         let fit_ms = start.elapsed().as_secs_f64() * 1e3;
@@ -467,10 +472,7 @@ pub fn track_adapted<R: Rng + ?Sized>(
         }
         frames = next;
     }
-    let mut full = vec![0.0; subspace.dofs()];
-    for (&k, d) in dofs.iter().zip(&offset) {
-        full[k] = *d;
-    }
+    let full = full_offset(subspace.dofs(), &dofs, &offset);
     Ok(AdaptedTrack {
         frames,
         adaptation: Adaptation {
@@ -487,19 +489,11 @@ mod tests {
     use super::*;
     use crate::mocap::{Motion, Skeleton};
     use crate::shape::ObserveParams;
-    use crate::subspace::{SubspaceParams, TrainingSet};
     use crate::synthetic::{SequenceParams, render_sequence};
     use rand::SeedableRng;
 
     fn walking() -> (Skeleton, Motion, MotionSubspace) {
-        let d = crate::data::locate_data(None).unwrap();
-        let s = Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
-        let m = Motion::from_amc_file(d.join("cmu/07_01.amc"), &s).unwrap();
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-        let sub = SubspaceParams::default()
-            .fit(&[TrainingSet::whole("w", &s, &m)], &mut rng)
-            .unwrap();
-        (s, m, sub)
+        crate::test_support::walking_07_01(&mut rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1))
     }
 
     fn observe(masks: &[image::GrayImage]) -> Vec<Observation> {

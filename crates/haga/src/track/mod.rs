@@ -581,21 +581,15 @@ impl<'a> Tracker<'a> {
             .collect();
         let known = centre_cost.is_finite();
         // Selection uses the cost plus the temporal prior; the pure cost is reported.
-        let pen = |z: &[f64]| self.penalty(&to_state(z));
-        let mut costs = self.costs(
-            fitness,
-            &zs.iter()
-                .skip(usize::from(known))
-                .map(|z| to_state(z))
-                .collect::<Vec<_>>(),
-        );
+        let states: Vec<Vec<f64>> = zs.iter().map(|z| to_state(z)).collect();
+        let mut costs = self.costs(fitness, &states[usize::from(known)..]);
         if known {
             costs.insert(0, centre_cost);
         }
         let mut costs: Vec<(f64, f64)> = costs
             .into_iter()
-            .zip(&zs)
-            .map(|(c, z)| (c + pen(z), c))
+            .zip(&states)
+            .map(|(c, x)| (c + self.penalty(x), c))
             .collect();
         let mut evals = zs.len() - usize::from(known);
         let mut seen: Vec<((f64, f64), Vec<f64>)> =
@@ -610,13 +604,11 @@ impl<'a> Tracker<'a> {
                     c
                 })
                 .collect();
-            let cc = self.costs(
-                fitness,
-                &children.iter().map(|z| to_state(z)).collect::<Vec<_>>(),
-            );
+            let states: Vec<Vec<f64>> = children.iter().map(|z| to_state(z)).collect();
+            let cc = self.costs(fitness, &states);
             evals += children.len();
-            for (i, (child, c)) in children.into_iter().zip(cc).enumerate() {
-                let c = (c + pen(&child), c);
+            for (i, ((child, c), x)) in children.into_iter().zip(cc).zip(&states).enumerate() {
+                let c = (c + self.penalty(x), c);
                 seen.push((c, child.clone()));
                 if c.0 <= costs[i].0 {
                     costs[i] = c;
@@ -795,16 +787,8 @@ mod tests {
 
     #[test]
     fn competing_hypotheses_return_every_frame_and_count_all_work() {
-        let d = crate::data::locate_data(None).unwrap();
-        let s = crate::mocap::Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
-        let m = crate::mocap::Motion::from_amc_file(d.join("cmu/07_01.amc"), &s).unwrap();
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-        let sub = crate::subspace::SubspaceParams::default()
-            .fit(
-                &[crate::subspace::TrainingSet::whole("w", &s, &m)],
-                &mut rng,
-            )
-            .unwrap();
+        let (s, m, sub) = crate::test_support::walking_07_01(&mut rng);
         let seq = crate::synthetic::render_sequence(
             &s,
             &m,

@@ -102,16 +102,8 @@ mod tests {
     }
 
     fn model() -> MotionSubspace {
-        let d = crate::data::locate_data(None).unwrap();
-        let s = crate::mocap::Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
-        let m = crate::mocap::Motion::from_amc_file(d.join("cmu/07_01.amc"), &s).unwrap();
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-        crate::subspace::SubspaceParams::default()
-            .fit(
-                &[crate::subspace::TrainingSet::whole("w", &s, &m)],
-                &mut rng,
-            )
-            .unwrap()
+        crate::test_support::walking_07_01(&mut rng).2
     }
 
     #[test]
