@@ -9,7 +9,7 @@
 
 use crate::mocap::Pose;
 use crate::render::{OutlineBuffers, OutlineModel, OutlineParams, RenderError};
-use crate::shape::{CostKind, Descriptors, Observation, ShapeContextParams, matching_cost};
+use crate::shape::{CostKind, Descriptors, Observation, ShapeContextParams, matching_cost_within};
 use crate::subspace::MotionSubspace;
 
 /// Parameters of the fitness function.
@@ -103,7 +103,20 @@ impl<'a> Fitness<'a> {
         xs: &[f64],
         buf: &mut FitnessBuffers,
     ) -> Result<f64, RenderError> {
-        self.cost_with(global, buf, |joints| {
+        self.cost_subspace_within(global, xs, f64::INFINITY, buf)
+    }
+
+    /// [`Fitness::cost_subspace`], or any value above `limit` once the cost is proven to
+    /// exceed it (the matching stops early: [`matching_cost_within`]). A cost at or below
+    /// `limit` is exact. For searches that only ask whether a candidate beats a threshold.
+    pub fn cost_subspace_within(
+        &self,
+        global: [f64; 3],
+        xs: &[f64],
+        limit: f64,
+        buf: &mut FitnessBuffers,
+    ) -> Result<f64, RenderError> {
+        self.cost_with(global, limit, buf, |joints| {
             joints.resize(self.subspace.dofs(), 0.0);
             self.subspace.reconstruct_into(xs, joints);
         })
@@ -116,7 +129,7 @@ impl<'a> Fitness<'a> {
         joints: &[f64],
         buf: &mut FitnessBuffers,
     ) -> Result<f64, RenderError> {
-        self.cost_with(global, buf, |j| {
+        self.cost_with(global, f64::INFINITY, buf, |j| {
             j.clear();
             j.extend_from_slice(joints);
         })
@@ -126,6 +139,7 @@ impl<'a> Fitness<'a> {
     fn cost_with(
         &self,
         global: [f64; 3],
+        limit: f64,
         buf: &mut FitnessBuffers,
         fill: impl FnOnce(&mut Vec<f64>),
     ) -> Result<f64, RenderError> {
@@ -136,22 +150,34 @@ impl<'a> Fitness<'a> {
         fill(&mut pose.joints);
         pose.root_rotation = global;
         pose.root_translation = [0.0; 3];
-        let r = self.cost_pose(&pose, buf);
+        let r = self.cost_pose_within(&pose, limit, buf);
         buf.pose = Some(pose);
         r
     }
 
     /// Eq. (3) cost of a pose (its root rotation is the global rotation).
     pub fn cost_pose(&self, pose: &Pose, buf: &mut FitnessBuffers) -> Result<f64, RenderError> {
+        self.cost_pose_within(pose, f64::INFINITY, buf)
+    }
+
+    /// [`Fitness::cost_pose`], or any value above `limit` once the cost is proven to exceed
+    /// it; a cost at or below `limit` is exact.
+    pub fn cost_pose_within(
+        &self,
+        pose: &Pose,
+        limit: f64,
+        buf: &mut FitnessBuffers,
+    ) -> Result<f64, RenderError> {
         let points = self.model.outline(pose, &mut buf.outline)?;
         self.params
             .context
             .compute(points, &mut buf.descriptors)
             .map_err(|e| RenderError::InvalidParameter(e.to_string()))?;
-        Ok(matching_cost(
+        Ok(matching_cost_within(
             &self.observation.descriptors,
             &buf.descriptors,
             self.params.cost,
+            limit,
         ))
     }
 }

@@ -6,7 +6,9 @@
 mod common;
 
 use haga::shape::context::{Descriptors, ShapeContextParams};
-use haga::shape::cost::{CostKind, chi2, chi2_fast, cost_matrix, matching_cost};
+use haga::shape::cost::{
+    CostKind, chi2, chi2_fast, cost_matrix, matching_cost, matching_cost_within,
+};
 use haga::shape::{Observation, ObserveParams, ShapeError};
 use image::{GrayImage, Luma};
 use proptest::prelude::*;
@@ -90,6 +92,30 @@ proptest! {
             .sum();
         let fast = matching_cost(&dq, &dc, CostKind::Paper);
         prop_assert!((fast - brute).abs() < 1e-4 * (1.0 + brute), "{} vs {}", fast, brute);
+    }
+
+    /// Stopping early: a cost at or below the limit is bit-identical to the full cost; above
+    /// it the result is above the limit and no more than the cost.
+    #[test]
+    fn bounded_cost_is_exact_below_the_limit(
+        q in proptest::collection::vec((0.0f64..100.0, 0.0f64..100.0), 2..60),
+        c in proptest::collection::vec((0.0f64..100.0, 0.0f64..100.0), 2..60),
+        frac in 0.0f64..1.5,
+        kind in 0usize..3,
+    ) {
+        let q: Vec<[f64; 2]> = q.into_iter().map(|(x, y)| [x, y]).collect();
+        let c: Vec<[f64; 2]> = c.into_iter().map(|(x, y)| [x, y]).collect();
+        let (dq, dc) = (describe(&q), describe(&c));
+        let kind = [CostKind::Paper, CostKind::Symmetric, CostKind::Assignment][kind];
+        let full = matching_cost(&dq, &dc, kind);
+        let limit = frac * full;
+        let b = matching_cost_within(&dq, &dc, kind, limit);
+        if full <= limit {
+            prop_assert_eq!(b.to_bits(), full.to_bits());
+        } else {
+            prop_assert!(b > limit && b <= full + 1e-9, "{} vs limit {} cost {}", b, limit, full);
+        }
+        prop_assert_eq!(matching_cost_within(&dq, &dc, kind, full).to_bits(), full.to_bits());
     }
 
     #[test]

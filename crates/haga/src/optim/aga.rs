@@ -19,6 +19,10 @@
 //!   paper's "new genes"); [`Mutation::Gaussian`] perturbs them instead (clamped).
 //! * Positions for the segment operators are two distinct random genes `i < j`; with one
 //!   gene the permuting operators do nothing and only mutations act.
+//! * **Stopping early**: with elitist acceptance an offspring's exact cost is needed only if
+//!   it can replace its parent or enter the archive of best chromosomes, so it is scored
+//!   with that limit ([`Problem::cost_within`]); the fitness then stops its Eq. (3) sum once
+//!   the limit is passed. The run is identical to one with exact costs (a test checks it).
 
 use super::{CostFunction, Observer, OptimError, OptimResult, Optimizer, Problem, result_of};
 use rand::{Rng, RngExt};
@@ -182,6 +186,18 @@ pub(crate) struct Archive {
 }
 
 impl Archive {
+    /// The cost a chromosome must beat to be stored (+∞ while there is room, −∞ when the
+    /// archive keeps nothing).
+    fn threshold(&self) -> f64 {
+        if self.cap == 0 {
+            f64::NEG_INFINITY
+        } else if self.items.len() < self.cap {
+            f64::INFINITY
+        } else {
+            self.items.last().map_or(f64::INFINITY, |w| w.0)
+        }
+    }
+
     fn offer(&mut self, cost: f64, genes: &[f64]) {
         if self.cap == 0 {
             return;
@@ -229,7 +245,13 @@ pub(crate) fn anneal_run<F: CostFunction, R: Rng + ?Sized>(
             }
             step += 1;
             domain.map(&child, &mut full);
-            let Some(c) = problem.cost(&full) else {
+            // The offspring's exact cost matters only if it can replace the parent or enter
+            // the archive; an annealed acceptance may keep a worse one, so it needs it always.
+            let limit = match params.acceptance {
+                Acceptance::Elitist => cost.max(archive.threshold()),
+                Acceptance::Annealed { .. } => f64::INFINITY,
+            };
+            let Some(c) = problem.cost_within(&full, limit) else {
                 return false;
             };
             archive.offer(c, &full);

@@ -99,6 +99,9 @@ impl<F: CostFunction> CostFunction for Wrapped<'_, F> {
         self.inner.dim()
     }
     fn cost(&mut self, genes: &[f64]) -> f64 {
+        self.cost_within(genes, f64::INFINITY)
+    }
+    fn cost_within(&mut self, genes: &[f64], limit: f64) -> f64 {
         self.buf.clear();
         self.buf.extend(
             genes
@@ -106,7 +109,7 @@ impl<F: CostFunction> CostFunction for Wrapped<'_, F> {
                 .enumerate()
                 .map(|(k, &g)| fold_gene(g, self.circular.contains(&k))),
         );
-        self.inner.cost(&self.buf)
+        self.inner.cost_within(&self.buf, limit)
     }
 }
 
@@ -263,6 +266,88 @@ mod tests {
             haga_total < 0.5 * random_total,
             "{haga_total} vs {random_total}"
         );
+    }
+
+    /// The shifted sphere, stopping "early" the way the fitness does: above the limit it
+    /// returns a value between the limit and the exact cost, and counts how often.
+    struct EarlySphere {
+        inner: super::super::tests::Sphere,
+        stopped: usize,
+    }
+    impl CostFunction for EarlySphere {
+        fn dim(&self) -> usize {
+            self.inner.dim()
+        }
+        fn cost(&mut self, g: &[f64]) -> f64 {
+            self.inner.cost(g)
+        }
+        fn cost_within(&mut self, g: &[f64], limit: f64) -> f64 {
+            let c = self.inner.cost(g);
+            if c > limit {
+                self.stopped += 1;
+                limit + 0.5 * (c - limit)
+            } else {
+                c
+            }
+        }
+    }
+
+    #[test]
+    fn stopping_early_changes_nothing() {
+        use crate::optim::{Acceptance, Aga, AgaParams};
+        let elitist = HagaParams::default();
+        let annealed = HagaParams {
+            aga: AgaParams {
+                acceptance: Acceptance::Annealed { p_worse: 0.2 },
+                ..AgaParams::default()
+            },
+            ..HagaParams::default()
+        };
+        for (k, params) in [elitist, annealed].into_iter().enumerate() {
+            let mut exact = Problem::new(sphere(8), 3000);
+            let mut early = Problem::new(
+                EarlySphere {
+                    inner: sphere(8),
+                    stopped: 0,
+                },
+                3000,
+            );
+            let aga_params = params.aga;
+            let mut h = Haga { params };
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+            let a = h
+                .minimize(&mut exact, &mut rng, &mut super::super::NoObserver)
+                .unwrap();
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+            let b = h
+                .minimize(&mut early, &mut rng, &mut super::super::NoObserver)
+                .unwrap();
+            assert_eq!(a, b);
+            let stopped = early.function().stopped;
+            // Elitist offspring stop early often; annealed ones never may.
+            if k == 0 {
+                assert!(stopped > 1000, "stopped {stopped}");
+            } else {
+                assert_eq!(stopped, 0);
+            }
+            let mut exact = Problem::new(sphere(6), 1500);
+            let mut early = Problem::new(
+                EarlySphere {
+                    inner: sphere(6),
+                    stopped: 0,
+                },
+                1500,
+            );
+            let mut aga = Aga { params: aga_params };
+            let mut r1 = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+            let mut r2 = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+            assert_eq!(
+                aga.minimize(&mut exact, &mut r1, &mut super::super::NoObserver)
+                    .unwrap(),
+                aga.minimize(&mut early, &mut r2, &mut super::super::NoObserver)
+                    .unwrap()
+            );
+        }
     }
 
     /// A cost with a circular first gene: minimum at gene 0 = 0.98 (near the wrap).

@@ -2,6 +2,10 @@
 //! is wrapped in a [`Problem`] that counts evaluations and enforces a budget, and every
 //! [`Optimizer`] minimises through it with an explicit RNG and an [`Observer`].
 //!
+//! A cost function may stop early ([`CostFunction::cost_within`]): asked whether a point
+//! beats a limit, it returns the exact cost at or below it and any larger value above it.
+//! [`Problem::cost_within`] never lets this touch the best point it records.
+//!
 //! Search space convention (Eq. 6): every optimizer works on genes in the unit cube
 //! `(0, 1)^n`; the cost function maps genes linearly into its own domain. HAGA shrinks the
 //! per-gene domain round by round (Eqs. 7–8) inside the unit cube.
@@ -28,6 +32,15 @@ pub trait CostFunction {
     fn dim(&self) -> usize;
     /// The cost of `genes` (each in [0, 1]); lower is better. Non-finite costs count as +∞.
     fn cost(&mut self, genes: &[f64]) -> f64;
+
+    /// The cost of `genes` when it is at most `limit`; above it, any value above `limit`
+    /// (the caller only needs to know that the cost exceeds it). Cost functions that can
+    /// prove this early, like the fitness (Eq. 3 sums non-negative terms), stop there; the
+    /// default computes the exact cost.
+    fn cost_within(&mut self, genes: &[f64], limit: f64) -> f64 {
+        let _ = limit;
+        self.cost(genes)
+    }
 }
 
 /// Errors of the optimizers.
@@ -85,11 +98,19 @@ impl<F: CostFunction> Problem<F> {
     /// Evaluates `genes` as given (optimizers keep them in the unit cube, see
     /// [`fold_gene`]); `None` once the budget is used up.
     pub fn cost(&mut self, genes: &[f64]) -> Option<f64> {
+        self.cost_within(genes, f64::INFINITY)
+    }
+
+    /// [`Problem::cost`] for a caller that only needs the exact cost when it is at most
+    /// `limit`: above `max(limit, best cost)` the function may stop early and return any
+    /// value above that (see [`CostFunction::cost_within`]). It counts as one evaluation; a
+    /// value at or below the limit is exact, so the best point is always exact.
+    pub fn cost_within(&mut self, genes: &[f64], limit: f64) -> Option<f64> {
         if self.exhausted() {
             return None;
         }
         self.evaluations += 1;
-        let c = self.f.cost(genes);
+        let c = self.f.cost_within(genes, limit.max(self.best_cost()));
         let c = if c.is_finite() { c } else { f64::INFINITY };
         if self.best.as_ref().is_none_or(|(b, _)| c < *b) {
             self.best = Some((c, genes.to_vec()));

@@ -136,9 +136,13 @@ impl CostFunction for PoseCost<'_, '_> {
     }
 
     fn cost(&mut self, genes: &[f64]) -> f64 {
+        self.cost_within(genes, f64::INFINITY)
+    }
+
+    fn cost_within(&mut self, genes: &[f64], limit: f64) -> f64 {
         let g = self.space.decode(genes, &mut self.xs);
         self.fitness
-            .cost_subspace(g, &self.xs, &mut self.buffers)
+            .cost_subspace_within(g, &self.xs, limit, &mut self.buffers)
             .unwrap_or(f64::INFINITY)
     }
 }

@@ -11,13 +11,20 @@
 //! * each row first scores the successor of the previous row's best candidate and its two
 //!   neighbours (neighbouring boundary points match neighbouring model points), which makes
 //!   the row's best small early;
-//! * then, for all candidates at once (vectorised across candidates on a transposed copy of
-//!   the sums), the χ² of the 12 angular-sector sums: merging bins never increases χ²;
+//! * then, for all candidates (vectorised across groups of 8 candidates on a transposed copy
+//!   of the sums, each group's accumulators kept in registers over the sectors), the χ² of
+//!   the 12 angular-sector sums: merging bins never increases χ²;
 //! * then the full L1 distance, since `χ² ≥ L1² / 4` (Cauchy–Schwarz, for histograms
 //!   summing to at most 1);
 //! * and only then χ², which stops early once a partial sum reaches the row's best.
 //!
 //! All bounds are exact, so the cost equals the plain Eq. (3) (up to float rounding).
+//!
+//! Stopping early ([`matching_cost_within`]): Eq. (3) is a sum of non-negative terms, so once
+//! the running sum over the query rows passes a caller's limit the candidate is proven worse
+//! than it and the rest is skipped. Searches that compare a candidate only against a
+//! threshold (the AGA's elitist acceptance, the tracker's selection) pass one; a cost at or
+//! below the limit is computed by exactly the same operations, so it is bit-identical.
 
 use super::context::Descriptors;
 
@@ -111,23 +118,48 @@ impl std::str::FromStr for CostKind {
 
 /// The matching cost of `query` (image) against `candidate` (model).
 pub fn matching_cost(query: &Descriptors, candidate: &Descriptors, kind: CostKind) -> f64 {
+    matching_cost_within(query, candidate, kind, f64::INFINITY)
+}
+
+/// The matching cost, or any value above `limit` once the cost is proven to exceed it (see
+/// [`paper_cost_within`]); a cost at or below `limit` is exactly [`matching_cost`]'s. The
+/// symmetric cost can stop during its first direction; the assignment cost never stops.
+pub fn matching_cost_within(
+    query: &Descriptors,
+    candidate: &Descriptors,
+    kind: CostKind,
+    limit: f64,
+) -> f64 {
     match kind {
-        CostKind::Paper => paper_cost(query, candidate),
-        CostKind::Symmetric => paper_cost(query, candidate) + paper_cost(candidate, query),
+        CostKind::Paper => paper_cost_within(query, candidate, limit),
+        CostKind::Symmetric => {
+            let forward = paper_cost_within(query, candidate, limit);
+            if forward > limit {
+                forward
+            } else {
+                forward + paper_cost(candidate, query)
+            }
+        }
         CostKind::Assignment => assignment_cost(query, candidate),
     }
 }
 
-/// Candidates whose sector bounds are computed together.
-const BLOCK: usize = 128;
-
 /// Eq. (3) with pruning: Σ_j min_u χ²(q_j, m_u).
 pub fn paper_cost(query: &Descriptors, candidate: &Descriptors) -> f64 {
+    paper_cost_within(query, candidate, f64::INFINITY)
+}
+
+/// Eq. (3), or, as soon as the running sum over the query points exceeds `limit`, that
+/// partial sum (a lower bound of the cost, itself above `limit`). A cost at or below `limit`
+/// is exactly [`paper_cost`]'s (the same operations in the same order). Searches that only
+/// compare a candidate against a known threshold use it to stop early on hopeless ones.
+pub fn paper_cost_within(query: &Descriptors, candidate: &Descriptors, limit: f64) -> f64 {
     debug_assert_eq!(query.stride, candidate.stride);
     let m = candidate.len;
     if m == 0 {
         return f64::INFINITY;
     }
+    let sb = candidate.sector_bins;
     // Candidates tried first for each row: the successor of the previous row's best and its
     // two neighbours (boundary points advance together along both contours).
     let window = [m - 1, 0, 1];
@@ -146,43 +178,43 @@ pub fn paper_cost(query: &Descriptors, candidate: &Descriptors) -> f64 {
             }
         }
         // χ² ≥ L1²/4, so L1 ≥ 2√best proves a candidate cannot beat the best.
-        let mut limit = 2.0 * best.sqrt();
+        let mut l1_limit = 2.0 * best.sqrt();
         let qs = query.sector_row(j);
-        // Candidates in blocks: the χ² of the sector sums of the whole block at once
-        // (transposed sums, vectorised across candidates), then the full L1, then χ² with
-        // early exit. `tried` holds exactly the candidates scored above.
-        let mut lower = [0f32; BLOCK];
-        for b0 in (0..m).step_by(BLOCK) {
-            let len = BLOCK.min(m - b0);
-            let lanes = len.div_ceil(8) * 8;
-            let lower = &mut lower[..lanes];
-            lower.fill(0.0);
-            for (s, &qv) in qs.iter().enumerate().take(candidate.sector_bins) {
-                let col = &candidate.sector_column(s)[b0..b0 + lanes];
+        // Groups of 8 candidates, vectorised across the group (the transposed sums): the χ²
+        // of the 12 angular-sector sums, since merging bins never increases χ². The group's
+        // accumulators stay in registers across the sectors.
+        for g in 0..m.div_ceil(8) {
+            let mut lower = [0f32; 8];
+            for (s, &qv) in qs.iter().enumerate().take(sb) {
+                let col = &candidate.sector_column(s)[8 * g..8 * g + 8];
                 for (l, &cv) in lower.iter_mut().zip(col) {
                     let d = qv - cv;
                     *l += d * d / (qv + cv + 1e-30);
                 }
             }
-            for (k, &bound) in lower.iter().enumerate().take(len) {
-                let u = b0 + k;
+            for (k, &bound) in lower.iter().enumerate().take(m - 8 * g) {
+                let u = 8 * g + k;
                 if 0.5 * bound >= best || tried.contains(&u) {
                     continue;
                 }
                 let c = candidate.row(u);
-                if l1(q, c) >= limit {
+                // Then the full L1, then χ² with early exit.
+                if l1(q, c) >= l1_limit {
                     continue;
                 }
                 let v = chi2_bounded(q, c, best);
                 if v < best {
                     best = v;
                     best_u = u;
-                    limit = 2.0 * best.sqrt();
+                    l1_limit = 2.0 * best.sqrt();
                 }
             }
         }
         start = (best_u + 1) % m;
         total += f64::from(best);
+        if total > limit {
+            return total;
+        }
     }
     total
 }

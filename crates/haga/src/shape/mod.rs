@@ -18,7 +18,7 @@ pub mod landscape;
 pub mod observe;
 
 pub use context::{Descriptors, ShapeContextParams};
-pub use cost::{CostKind, chi2, matching_cost};
+pub use cost::{CostKind, chi2, matching_cost, matching_cost_within};
 pub use observe::{Observation, ObserveParams};
 
 /// Errors of the shape module.

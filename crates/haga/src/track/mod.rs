@@ -38,6 +38,13 @@
 //! * **Parallelism**: the candidates of one generation are evaluated in parallel (rayon);
 //!   every random number is drawn before, on the caller's RNG, so results do not depend on
 //!   the thread count.
+//! * **Stopping early**: a candidate's exact cost matters only below a threshold — an
+//!   offspring only if it can replace its parent or join the μ best seen so far, a scanned
+//!   training pose only if it beats the prediction, the recombinant only if it beats the best
+//!   candidate, a depth twin only if it clears the flip margin — so each is scored with that
+//!   limit ([`Fitness::cost_subspace_within`]) and its matching stops once it is exceeded.
+//!   Costs at or below a limit are bit-identical, so the tracks are exactly those of full
+//!   evaluations; only the time changes.
 
 pub mod adapt;
 pub mod smooth;
@@ -422,6 +429,14 @@ impl<'a> Tracker<'a> {
     /// Costs of states, in parallel: one contiguous chunk per worker, each with its own
     /// long-lived buffers (fresh buffers per call would cost more than the evaluations).
     fn costs(&self, fitness: &Fitness, states: &[Vec<f64>]) -> Vec<f64> {
+        self.costs_within(fitness, states, &vec![f64::INFINITY; states.len()])
+    }
+
+    /// [`Tracker::costs`], where state `i` only needs its exact cost if that is at most
+    /// `limits[i]`: above it the matching stops early and returns a value above the limit
+    /// ([`Fitness::cost_subspace_within`]). Every caller passes limits beyond which a state
+    /// can change nothing, so results equal those of exact costs.
+    fn costs_within(&self, fitness: &Fitness, states: &[Vec<f64>], limits: &[f64]) -> Vec<f64> {
         let workers = rayon::current_num_threads().max(1);
         let mut pool = self.pool.borrow_mut();
         if pool.len() < workers {
@@ -431,15 +446,28 @@ impl<'a> Tracker<'a> {
         let mut out = vec![f64::INFINITY; states.len()];
         out.par_chunks_mut(chunk)
             .zip(states.par_chunks(chunk))
+            .zip(limits.par_chunks(chunk))
             .zip(pool.par_iter_mut())
-            .for_each(|((out, states), buf)| {
-                for (c, x) in out.iter_mut().zip(states) {
+            .for_each(|(((out, states), limits), buf)| {
+                for ((c, x), &limit) in out.iter_mut().zip(states).zip(limits) {
                     *c = fitness
-                        .cost_subspace(root_of_heading([x[0], x[1], x[2]]), &x[3..], buf)
+                        .cost_subspace_within(
+                            root_of_heading([x[0], x[1], x[2]]),
+                            &x[3..],
+                            limit,
+                            buf,
+                        )
                         .unwrap_or(f64::INFINITY);
                 }
             });
         out
+    }
+
+    /// The cost limit beyond which a state with temporal-prior penalty `penalty` cannot
+    /// reach a selection value of `threshold` (cost + penalty); a small margin keeps
+    /// rounding from ever deciding a comparison differently from the exact cost.
+    fn limit_for(threshold: f64, penalty: f64) -> f64 {
+        threshold - penalty + 1e-9 * (1.0 + threshold.abs())
     }
 
     /// The temporal prior's penalty of a state: `temporal_prior ×` the mean squared
@@ -595,6 +623,7 @@ impl<'a> Tracker<'a> {
         let mut seen: Vec<((f64, f64), Vec<f64>)> =
             costs.iter().copied().zip(zs.iter().cloned()).collect();
         // Step 4: AGA evolution of the z vectors.
+        let mut sel: Vec<f64> = Vec::with_capacity(seen.len() + p.generations * zs.len());
         for g in 0..p.generations {
             let children: Vec<Vec<f64>> = zs
                 .iter()
@@ -605,10 +634,25 @@ impl<'a> Tracker<'a> {
                 })
                 .collect();
             let states: Vec<Vec<f64>> = children.iter().map(|z| to_state(z)).collect();
-            let cc = self.costs(fitness, &states);
+            let penalties: Vec<f64> = states.iter().map(|x| self.penalty(x)).collect();
+            // A child matters only if it can replace its parent or join the μ best seen so
+            // far (steps 5–6): its exact cost is needed only below that threshold.
+            sel.clear();
+            sel.extend(seen.iter().map(|s| s.0.0));
+            let mu_best = if sel.len() >= p.mu {
+                *sel.select_nth_unstable_by(p.mu - 1, f64::total_cmp).1
+            } else {
+                f64::INFINITY
+            };
+            let limits: Vec<f64> = costs
+                .iter()
+                .zip(&penalties)
+                .map(|(parent, &pen)| Self::limit_for(parent.0.max(mu_best), pen))
+                .collect();
+            let cc = self.costs_within(fitness, &states, &limits);
             evals += children.len();
-            for (i, ((child, c), x)) in children.into_iter().zip(cc).zip(&states).enumerate() {
-                let c = (c + self.penalty(x), c);
+            for (i, ((child, c), pen)) in children.into_iter().zip(cc).zip(penalties).enumerate() {
+                let c = (c + pen, c);
                 seen.push((c, child.clone()));
                 if c.0 <= costs[i].0 {
                     costs[i] = c;
@@ -625,9 +669,11 @@ impl<'a> Tracker<'a> {
             }
         }
         let recombinant = to_state(&progress);
-        let rc = self.costs(fitness, std::slice::from_ref(&recombinant))[0];
+        let pen = self.penalty(&recombinant);
+        let limit = Self::limit_for(seen[0].0.0, pen);
+        let rc = self.costs_within(fitness, std::slice::from_ref(&recombinant), &[limit])[0];
         evals += 1;
-        if rc + self.penalty(&recombinant) <= seen[0].0.0 {
+        if rc + pen <= seen[0].0.0 {
             (recombinant, rc, evals)
         } else {
             (to_state(&seen[0].1), seen[0].0.1, evals)
@@ -672,13 +718,20 @@ impl<'a> Tracker<'a> {
         let (mut cost, mut evals) = (f64::INFINITY, 0);
         if p.scan_every > 0 {
             // Training poses at the predicted heading, to recover from a drifted track.
+            // The centre first: a training pose matters only if it beats the centre.
             let mut states = vec![centre.clone()];
             for c in self.subspace.coords.iter().step_by(p.scan_every) {
                 let mut x = centre[..3].to_vec();
                 x.extend_from_slice(c);
                 states.push(x);
             }
-            let c = self.costs(&fitness, &states);
+            let mut c = self.costs(&fitness, &states[..1]);
+            let centre_sel = c[0] + self.penalty(&states[0]);
+            let limits: Vec<f64> = states[1..]
+                .iter()
+                .map(|x| Self::limit_for(centre_sel, self.penalty(x)))
+                .collect();
+            c.extend(self.costs_within(&fitness, &states[1..], &limits));
             evals += states.len();
             let (i, _) = c
                 .iter()
@@ -720,9 +773,11 @@ impl<'a> Tracker<'a> {
         let mut flipped = false;
         if p.flip_margin.is_finite() {
             let t = self.twin_state(&x);
-            let tc = self.costs(&fitness, std::slice::from_ref(&t))[0];
+            let threshold = cost * (1.0 - p.flip_margin);
+            let limit = Self::limit_for(threshold, 0.0);
+            let tc = self.costs_within(&fitness, std::slice::from_ref(&t), &[limit])[0];
             evals += 1;
-            if tc < cost * (1.0 - p.flip_margin) {
+            if tc < threshold {
                 x = t;
                 cost = tc;
                 flipped = true;
