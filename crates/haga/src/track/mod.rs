@@ -436,30 +436,44 @@ impl<'a> Tracker<'a> {
     /// `limits[i]`: above it the matching stops early and returns a value above the limit
     /// ([`Fitness::cost_subspace_within`]). Every caller passes limits beyond which a state
     /// can change nothing, so results equal those of exact costs.
+    ///
+    /// Each state is its own task (early stopping makes their times uneven, so fixed chunks
+    /// would leave a core idle); a task borrows one of the long-lived buffers from a shared
+    /// free list and returns it.
     fn costs_within(&self, fitness: &Fitness, states: &[Vec<f64>], limits: &[f64]) -> Vec<f64> {
-        let workers = rayon::current_num_threads().max(1);
         let mut pool = self.pool.borrow_mut();
+        let workers = rayon::current_num_threads().max(1);
         if pool.len() < workers {
             pool.resize_with(workers, FitnessBuffers::default);
         }
-        let chunk = states.len().div_ceil(workers).max(1);
-        let mut out = vec![f64::INFINITY; states.len()];
-        out.par_chunks_mut(chunk)
-            .zip(states.par_chunks(chunk))
-            .zip(limits.par_chunks(chunk))
-            .zip(pool.par_iter_mut())
-            .for_each(|(((out, states), limits), buf)| {
-                for ((c, x), &limit) in out.iter_mut().zip(states).zip(limits) {
-                    *c = fitness
-                        .cost_subspace_within(
-                            root_of_heading([x[0], x[1], x[2]]),
-                            &x[3..],
-                            limit,
-                            buf,
-                        )
-                        .unwrap_or(f64::INFINITY);
+        let score = |x: &[f64], limit: f64, buf: &mut FitnessBuffers| {
+            fitness
+                .cost_subspace_within(root_of_heading([x[0], x[1], x[2]]), &x[3..], limit, buf)
+                .unwrap_or(f64::INFINITY)
+        };
+        if states.len() == 1 {
+            let buf = &mut pool[0];
+            return vec![score(&states[0], limits[0], buf)];
+        }
+        let free = std::sync::Mutex::new(std::mem::take(&mut *pool));
+        let out = states
+            .par_iter()
+            .zip(limits)
+            .with_max_len(1)
+            .map(|(x, &limit)| {
+                let mut buf = free
+                    .lock()
+                    .ok()
+                    .and_then(|mut f| f.pop())
+                    .unwrap_or_default();
+                let c = score(x, limit, &mut buf);
+                if let Ok(mut f) = free.lock() {
+                    f.push(buf);
                 }
-            });
+                c
+            })
+            .collect();
+        *pool = free.into_inner().unwrap_or_else(|e| e.into_inner());
         out
     }
 
