@@ -347,3 +347,25 @@ fn bench_outline_prints_figures() {
         .stdout(predicate::str::contains("outlines per second"))
         .stdout(predicate::str::contains("frames per second"));
 }
+
+#[test]
+fn bench_track_prints_figures_and_checks_determinism() {
+    haga()
+        .args([
+            "bench",
+            "track",
+            "--frames",
+            "12",
+            "--runs",
+            "2",
+            "--threads",
+            "2",
+        ])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("initialisation (frame 1)"))
+        .stdout(predicate::str::contains(
+            "frames per second, whole sequence",
+        ))
+        .stdout(predicate::str::is_match("runs gave the same track +yes").unwrap());
+}

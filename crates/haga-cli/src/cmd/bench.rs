@@ -54,6 +54,42 @@ enum What {
         #[arg(long, default_value_t = OutlineParams::default().cells)]
         cells: usize,
     },
+    /// Tracking speed (target: ≥ 30 tracked frames per second on this 2-core machine with
+    /// default settings): a model learned from one motion tracks another, rendered by the
+    /// independent renderer at 30 Hz (noise 1), as `haga demo` does; the figures of the
+    /// fastest of `--runs` runs, with the HAGA initialisation and the tracked frames apart.
+    Track {
+        /// Training skeleton (ASF).
+        #[arg(long, default_value = "07.asf")]
+        train_asf: PathBuf,
+        /// Training motion (AMC).
+        #[arg(long, default_value = "07_01.amc")]
+        train_amc: PathBuf,
+        /// Test skeleton (ASF).
+        #[arg(long, default_value = "35.asf")]
+        test_asf: PathBuf,
+        /// Test motion (AMC), rendered and tracked.
+        #[arg(long, default_value = "35_01.amc")]
+        test_amc: PathBuf,
+        /// Camera azimuth relative to the subject's heading (90 = side view).
+        #[arg(long, default_value_t = 90.0)]
+        view: f64,
+        /// Track only the first N frames (at 30 Hz) of the test motion.
+        #[arg(long, value_name = "N")]
+        frames: Option<usize>,
+        /// Runs; the fastest is reported (all must give the same track).
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Seed of the model, the noise and the tracker.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The paper's tracker (`TrackParams::paper()`).
+        #[arg(long)]
+        paper: bool,
+    },
 }
 
 /// Rounds each figure is split into; the fastest round is reported.
@@ -102,6 +138,26 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             seconds,
             dump_points.as_deref(),
             pairs.max(1),
+        ),
+        What::Track {
+            train_asf,
+            train_amc,
+            test_asf,
+            test_amc,
+            view,
+            frames,
+            runs,
+            threads,
+            seed,
+            paper,
+        } => track(
+            ctx,
+            [&train_asf, &train_amc, &test_asf, &test_amc],
+            (view, frames),
+            runs.max(1),
+            threads,
+            seed,
+            paper,
         ),
         What::Outline {
             asf,
@@ -318,4 +374,151 @@ fn fitness(
     }
     super::print_stdout(&out)?;
     Ok(Outcome::Ok)
+}
+
+/// `haga bench track`.
+fn track(
+    ctx: &Context,
+    [train_asf, train_amc, test_asf, test_amc]: [&std::path::Path; 4],
+    (view, frames): (f64, Option<usize>),
+    runs: usize,
+    threads: Option<usize>,
+    seed: u64,
+    paper: bool,
+) -> Result<Outcome> {
+    use anyhow::Context as _;
+    use haga::shape::{Observation, ObserveParams};
+    use haga::subspace::{SubspaceParams, TrainingSet};
+    use haga::synthetic::{SequenceParams, render_sequence};
+    use rand::SeedableRng;
+    let (_, train_skel) = ctx.skeleton(train_asf)?;
+    let (_, train) = ctx.motion(train_amc, &train_skel)?;
+    let (_, test_skel) = ctx.skeleton(test_asf)?;
+    let (_, test) = ctx.motion(test_amc, &test_skel)?;
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+    let model = SubspaceParams::default()
+        .fit(
+            &[TrainingSet::whole("train", &train_skel, &train)],
+            &mut rng,
+        )
+        .context("learning the subspace")?;
+    let seq = render_sequence(
+        &test_skel,
+        &test,
+        &SequenceParams {
+            seed,
+            frames: frames.map(|f| 0..f.saturating_mul(SequenceParams::default().every)),
+            view: ViewParams {
+                yaw_deg: view,
+                ..ViewParams::default()
+            },
+            ..SequenceParams::default()
+        },
+    )?;
+    let n = seq.masks.len();
+    let params = super::track::track_params(paper, seq.frame_rate, None, None, None, None);
+    // (wall seconds, observation seconds, frames) per run.
+    let mut best: Option<(f64, f64, Vec<haga::track::FrameResult>)> = None;
+    let mut reference: Option<Vec<haga::track::FrameResult>> = None;
+    let mut identical = true;
+    for _ in 0..runs {
+        let mut observing = Duration::ZERO;
+        let tracked = super::track::with_threads(threads, || {
+            super::track::track_observations(
+                &model,
+                params.clone(),
+                seed,
+                n,
+                |k| {
+                    let t = Instant::now();
+                    let o = Observation::from_mask(&seq.masks[k], &ObserveParams::default())
+                        .with_context(|| format!("frame {}", k + 1));
+                    observing += t.elapsed();
+                    o
+                },
+                |_, _, _| Ok(()),
+            )
+        })?;
+        match &reference {
+            None => reference = Some(tracked.frames.clone()),
+            Some(r) => {
+                identical &= r
+                    .iter()
+                    .zip(&tracked.frames)
+                    .all(|(a, b)| a.estimate.coords == b.estimate.coords);
+            }
+        }
+        if best.as_ref().is_none_or(|b| tracked.seconds < b.0) {
+            best = Some((tracked.seconds, observing.as_secs_f64(), tracked.frames));
+        }
+    }
+    let Some((seconds, observing, frames)) = best else {
+        anyhow::bail!("no run");
+    };
+    let (first, rest) = frames.split_first().context("no frames")?;
+    let rest_ms: f64 = rest.iter().map(|r| r.millis).sum();
+    let rest_evals: usize = rest.iter().map(|r| r.estimate.evaluations).sum();
+    let per_frame = rest_ms / rest.len().max(1) as f64;
+    let fps = n as f64 / seconds;
+    let mut out = String::new();
+    outln!(
+        out,
+        "tracking ({n} frames of {} at {} Hz, view {view}°, noise 1, model from {}; {} tracker; {} threads; fastest of {runs} runs)",
+        test_amc.display(),
+        seq.frame_rate,
+        train_amc.display(),
+        if paper { "paper" } else { "default" },
+        threads.unwrap_or_else(rayon::current_num_threads)
+    );
+    let line = |out: &mut String, label: &str, value: String| {
+        outln!(out, "  {label:<40} {value}");
+    };
+    line(
+        &mut out,
+        "initialisation (frame 1)",
+        format!(
+            "{:.0} ms ({} evaluations)",
+            first.millis, first.estimate.evaluations
+        ),
+    );
+    line(
+        &mut out,
+        "tracked frames",
+        format!(
+            "{per_frame:.1} ms per frame ({:.0} evaluations per frame, {:.0} µs per evaluation)",
+            rest_evals as f64 / rest.len().max(1) as f64,
+            rest_ms * 1e3 / rest_evals.max(1) as f64
+        ),
+    );
+    line(
+        &mut out,
+        "observations (mask → shape contexts)",
+        format!("{:.1} ms per frame", observing * 1e3 / n as f64),
+    );
+    line(
+        &mut out,
+        "frames per second, tracked frames only",
+        format!("{:.1}", 1e3 / per_frame.max(1e-9)),
+    );
+    line(
+        &mut out,
+        "frames per second, whole sequence",
+        format!("{fps:.1} ({seconds:.2} s)"),
+    );
+    line(
+        &mut out,
+        "runs gave the same track",
+        (if identical { "yes" } else { "NO" }).into(),
+    );
+    line(
+        &mut out,
+        "target ≥ 30 frames per second (whole)",
+        (if fps >= 30.0 { "met" } else { "NOT met" }).into(),
+    );
+    super::print_stdout(&out)?;
+    Ok(if identical {
+        Outcome::Ok
+    } else {
+        Outcome::CheckFailed
+    })
 }

@@ -98,7 +98,8 @@ pub struct TrackParams {
     pub frame_rate: f64,
     /// Constant-velocity prediction factor (0: none, the paper).
     pub momentum: f64,
-    /// Single-image estimation for the first frame and re-initialisations.
+    /// Single-image estimation for the first frame and re-initialisations (default: HAGA,
+    /// 3,000 evaluations in 4 parallel restarts; 6,000 in [`TrackParams::paper`]).
     pub init: EstimateParams,
     /// Re-initialise when the cost exceeds this factor × the recent median (∞: never).
     pub reinit_factor: f64,
@@ -133,7 +134,7 @@ impl Default for TrackParams {
             frame_rate: 30.0,
             momentum: 0.5,
             init: EstimateParams {
-                budget: 6000,
+                budget: 3000,
                 restarts: 4,
                 ..EstimateParams::default()
             },
@@ -150,9 +151,17 @@ impl Default for TrackParams {
 impl TrackParams {
     /// The paper's tracker (§5.1): one (μ/μ, λ) iteration with AGA evolution around the
     /// previous state, no prediction, no training-pose scan, no re-initialisation and no flip
-    /// handling. Initialised by HAGA like the default.
+    /// handling. Initialised by HAGA like the default, but with 6,000 evaluations instead of
+    /// 3,000: without the scan and re-initialisation it cannot recover from a poorer start
+    /// (Table 4 setting, 3 seeds: 6.70° instead of 6.10° on the same-subject rows with 3,000;
+    /// the default tracker lost nothing measurable, 5.34° against 5.41° and 7.18° against
+    /// 7.10° over 8 seeds).
     pub fn paper() -> Self {
         Self {
+            init: EstimateParams {
+                budget: 6000,
+                ..Self::default().init
+            },
             momentum: 0.0,
             motion_prior: 0.0,
             scan_every: 0,
