@@ -435,8 +435,7 @@ impl<'a> Tracker<'a> {
         t
     }
 
-    /// Costs of states, in parallel: one contiguous chunk per worker, each with its own
-    /// long-lived buffers (fresh buffers per call would cost more than the evaluations).
+    /// Exact costs of states, in parallel ([`Tracker::costs_within`] without limits).
     fn costs(&self, fitness: &Fitness, states: &[Vec<f64>]) -> Vec<f64> {
         self.costs_within(fitness, states, &vec![f64::INFINITY; states.len()])
     }
@@ -447,8 +446,9 @@ impl<'a> Tracker<'a> {
     /// can change nothing, so results equal those of exact costs.
     ///
     /// Each state is its own task (early stopping makes their times uneven, so fixed chunks
-    /// would leave a core idle); a task borrows one of the long-lived buffers from a shared
-    /// free list and returns it.
+    /// would leave a core idle); a task borrows one of the long-lived buffers (fresh buffers
+    /// per evaluation would cost more than the evaluation) from a shared free list and
+    /// returns it.
     fn costs_within(&self, fitness: &Fitness, states: &[Vec<f64>], limits: &[f64]) -> Vec<f64> {
         let mut pool = self.pool.borrow_mut();
         let workers = rayon::current_num_threads().max(1);
@@ -748,18 +748,19 @@ impl<'a> Tracker<'a> {
                 x.extend_from_slice(c);
                 states.push(x);
             }
+            let penalties: Vec<f64> = states.iter().map(|x| self.penalty(x)).collect();
             let mut c = self.costs(&fitness, &states[..1]);
-            let centre_sel = c[0] + self.penalty(&states[0]);
-            let limits: Vec<f64> = states[1..]
+            let centre_sel = c[0] + penalties[0];
+            let limits: Vec<f64> = penalties[1..]
                 .iter()
-                .map(|x| Self::limit_for(centre_sel, self.penalty(x)))
+                .map(|&pen| Self::limit_for(centre_sel, pen))
                 .collect();
             c.extend(self.costs_within(&fitness, &states[1..], &limits));
             evals += states.len();
             let (i, _) = c
                 .iter()
-                .zip(&states)
-                .map(|(c, x)| c + self.penalty(x))
+                .zip(&penalties)
+                .map(|(c, pen)| c + pen)
                 .enumerate()
                 .min_by(|a, b| a.1.total_cmp(&b.1))
                 .map_or((0, f64::INFINITY), |(i, c)| (i, c));
