@@ -214,3 +214,20 @@ fn empty_and_full_masks_are_typed_errors() {
     rgb.save(&path).unwrap();
     assert!(Observation::from_file(&path, &p).is_ok());
 }
+
+/// A case proptest once found where single-precision binning in the set's own units moved
+/// pairs across bin borders (29 bins differed).
+#[test]
+fn shape_contexts_ignore_a_large_offset_and_scale() {
+    let a = blob(2.637042616910128);
+    let (s, ty) = (3.516415073522984, 129.1131647973317);
+    let t: Vec<[f64; 2]> = a.iter().map(|p| [s * p[0], s * p[1] + ty]).collect();
+    let (da, dt) = (describe(&a), describe(&t));
+    let diff = da
+        .data
+        .iter()
+        .zip(&dt.data)
+        .filter(|(x, y)| (*x - *y).abs() > 1e-6)
+        .count();
+    assert_eq!(diff, 0, "{diff} bins differ");
+}

@@ -200,7 +200,7 @@ pub fn track_observations(
     params: TrackParams,
     seed: u64,
     count: usize,
-    mut next_observation: impl FnMut(usize) -> Result<haga::shape::Observation>,
+    mut next_observation: impl FnMut(usize) -> Result<haga::shape::Observation> + Send,
     mut each: impl FnMut(usize, &haga::shape::Observation, &FrameResult) -> Result<()>,
 ) -> Result<Tracked> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
@@ -219,11 +219,19 @@ pub fn track_observations(
         frames.push(r);
         bar.inc(1);
     }
+    // The next frame's observation is prepared while this one is tracked (in order, so a
+    // stateful source such as a running background model sees the frames one by one).
+    let mut pending = (probe < count).then(|| next_observation(probe));
     for k in probe..count {
-        let obs = next_observation(k)?;
-        let r = tracker
-            .step(&obs, &mut rng)
-            .with_context(|| format!("tracking frame {}", k + 1))?;
+        let obs = pending
+            .take()
+            .with_context(|| format!("no observation for frame {}", k + 1))??;
+        let (r, next) = rayon::join(
+            || tracker.step(&obs, &mut rng),
+            || (k + 1 < count).then(|| next_observation(k + 1)),
+        );
+        pending = next;
+        let r = r.with_context(|| format!("tracking frame {}", k + 1))?;
         each(k, &obs, &r)?;
         frames.push(r);
         bar.inc(1);

@@ -212,13 +212,19 @@ impl ShapeContextParams {
             let (x32, y32) = (&mut out.xs32, &mut out.ys32);
             x32.clear();
             y32.clear();
-            x32.extend(xs.iter().map(|&v| v as f32));
-            y32.extend(ys.iter().map(|&v| v as f32));
+            // Centred on the first point and divided by the mean distance in double
+            // precision before rounding to single: a translated or scaled copy of the set
+            // then rounds to the same floats, so its bins are the same (in the set's own
+            // units, far from the origin, single precision would move pairs across borders).
+            let (x0, y0) = (xs[0], ys[0]);
+            x32.extend(xs.iter().map(|&v| ((v - x0) / scale) as f32));
+            y32.extend(ys.iter().map(|&v| ((v - y0) / scale) as f32));
+            let unit = scale * scale;
             let e = [
-                inner_edges[0] as f32,
-                inner_edges[1] as f32,
-                inner_edges[2] as f32,
-                inner_edges[3] as f32,
+                (inner_edges[0] / unit) as f32,
+                (inner_edges[1] / unit) as f32,
+                (inner_edges[2] / unit) as f32,
+                (inner_edges[3] / unit) as f32,
             ];
             let codes = &mut out.codes32;
             codes.clear();
@@ -232,7 +238,7 @@ impl ShapeContextParams {
                     &x32[i + 1..],
                     &y32[i + 1..],
                     e,
-                    outer2 as f32,
+                    (outer2 / unit) as f32,
                     row,
                 );
                 let row_i = i * stride;
