@@ -58,38 +58,33 @@ enum What {
     /// default settings): a model learned from one motion tracks another, rendered by the
     /// independent renderer at 30 Hz (noise 1), as `haga demo` does; the figures of the
     /// fastest of `--runs` runs, with the HAGA initialisation and the tracked frames apart.
-    Track {
-        /// Training skeleton (ASF).
-        #[arg(long, default_value = "07.asf")]
-        train_asf: PathBuf,
-        /// Training motion (AMC).
-        #[arg(long, default_value = "07_01.amc")]
-        train_amc: PathBuf,
-        /// Test skeleton (ASF).
-        #[arg(long, default_value = "35.asf")]
-        test_asf: PathBuf,
-        /// Test motion (AMC), rendered and tracked.
-        #[arg(long, default_value = "35_01.amc")]
-        test_amc: PathBuf,
-        /// Camera azimuth relative to the subject's heading (90 = side view).
-        #[arg(long, default_value_t = 90.0)]
-        view: f64,
-        /// Track only the first N frames (at 30 Hz) of the test motion.
-        #[arg(long, value_name = "N")]
-        frames: Option<usize>,
-        /// Runs; the fastest is reported (all must give the same track).
-        #[arg(long, default_value_t = 3)]
-        runs: usize,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Seed of the model, the noise and the tracker.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// The paper's tracker (`TrackParams::paper()`).
-        #[arg(long)]
-        paper: bool,
-    },
+    Track(TrackArgs),
+}
+
+/// Arguments of `haga bench track`.
+#[derive(Debug, clap::Args)]
+struct TrackArgs {
+    /// The training and test motions (as in `haga demo`).
+    #[command(flatten)]
+    motions: super::demo::DemoMotions,
+    /// Camera azimuth relative to the subject's heading (90 = side view).
+    #[arg(long, default_value_t = 90.0)]
+    view: f64,
+    /// Track only the first N frames (at 30 Hz) of the test motion.
+    #[arg(long, value_name = "N")]
+    frames: Option<usize>,
+    /// Runs; the fastest is reported (all must give the same track).
+    #[arg(long, default_value_t = 3)]
+    runs: usize,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Seed of the model, the noise and the tracker.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// The paper's tracker (`TrackParams::paper()`).
+    #[arg(long)]
+    paper: bool,
 }
 
 /// Rounds each figure is split into; the fastest round is reported.
@@ -139,26 +134,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             dump_points.as_deref(),
             pairs.max(1),
         ),
-        What::Track {
-            train_asf,
-            train_amc,
-            test_asf,
-            test_amc,
-            view,
-            frames,
-            runs,
-            threads,
-            seed,
-            paper,
-        } => track(
-            ctx,
-            [&train_asf, &train_amc, &test_asf, &test_amc],
-            (view, frames),
-            runs.max(1),
-            threads,
-            seed,
-            paper,
-        ),
+        What::Track(a) => track(ctx, &a),
         What::Outline {
             asf,
             amc,
@@ -377,39 +353,25 @@ fn fitness(
 }
 
 /// `haga bench track`.
-fn track(
-    ctx: &Context,
-    [train_asf, train_amc, test_asf, test_amc]: [&std::path::Path; 4],
-    (view, frames): (f64, Option<usize>),
-    runs: usize,
-    threads: Option<usize>,
-    seed: u64,
-    paper: bool,
-) -> Result<Outcome> {
+fn track(ctx: &Context, a: &TrackArgs) -> Result<Outcome> {
     use anyhow::Context as _;
     use haga::shape::{Observation, ObserveParams};
-    use haga::subspace::{SubspaceParams, TrainingSet};
     use haga::synthetic::{SequenceParams, render_sequence};
     use rand::SeedableRng;
-    let (_, train_skel) = ctx.skeleton(train_asf)?;
-    let (_, train) = ctx.motion(train_amc, &train_skel)?;
-    let (_, test_skel) = ctx.skeleton(test_asf)?;
-    let (_, test) = ctx.motion(test_amc, &test_skel)?;
+    let (seed, threads, runs, paper) = (a.seed, a.threads, a.runs.max(1), a.paper);
+    let m = a.motions.load(ctx)?;
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
-    let model = SubspaceParams::default()
-        .fit(
-            &[TrainingSet::whole("train", &train_skel, &train)],
-            &mut rng,
-        )
-        .context("learning the subspace")?;
+    let model = m.learn(&mut rng)?;
     let seq = render_sequence(
-        &test_skel,
-        &test,
+        &m.test_skel,
+        &m.test,
         &SequenceParams {
             seed,
-            frames: frames.map(|f| 0..f.saturating_mul(SequenceParams::default().every)),
+            frames: a
+                .frames
+                .map(|f| 0..f.saturating_mul(SequenceParams::default().every)),
             view: ViewParams {
-                yaw_deg: view,
+                yaw_deg: a.view,
                 ..ViewParams::default()
             },
             ..SequenceParams::default()
@@ -463,10 +425,11 @@ fn track(
     let mut out = String::new();
     outln!(
         out,
-        "tracking ({n} frames of {} at {} Hz, view {view}°, noise 1, model from {}; {} tracker; {} threads; fastest of {runs} runs)",
-        test_amc.display(),
+        "tracking ({n} frames of {} at {} Hz, view {}°, noise 1, model from {}; {} tracker; {} threads; fastest of {runs} runs)",
+        a.motions.test_amc.display(),
         seq.frame_rate,
-        train_amc.display(),
+        a.view,
+        a.motions.train_amc.display(),
         if paper { "paper" } else { "default" },
         threads.unwrap_or_else(rayon::current_num_threads)
     );

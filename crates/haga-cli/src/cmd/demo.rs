@@ -30,66 +30,118 @@ pub struct Args {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Training motion (ASF and AMC).
-    #[arg(long, default_value = "07.asf")]
-    train_asf: PathBuf,
-    /// Training motion (AMC).
-    #[arg(long, default_value = "07_01.amc")]
-    train_amc: PathBuf,
-    /// Test motion's skeleton (ASF).
-    #[arg(long, default_value = "35.asf")]
-    test_asf: PathBuf,
-    /// Test motion (AMC).
-    #[arg(long, default_value = "35_01.amc")]
-    test_amc: PathBuf,
+    /// The training and test motions.
+    #[command(flatten)]
+    motions: DemoMotions,
     /// The paper's tracker (see `haga track --paper`).
     #[arg(long)]
     paper: bool,
 }
 
+/// The training and test motions of `haga demo` (and `haga bench track`): a subspace is
+/// learned from the training motion and the test motion is rendered and tracked.
+#[derive(Debug, clap::Args)]
+pub struct DemoMotions {
+    /// Training motion's skeleton (ASF).
+    #[arg(long, default_value = "07.asf")]
+    pub train_asf: PathBuf,
+    /// Training motion (AMC).
+    #[arg(long, default_value = "07_01.amc")]
+    pub train_amc: PathBuf,
+    /// Test motion's skeleton (ASF).
+    #[arg(long, default_value = "35.asf")]
+    pub test_asf: PathBuf,
+    /// Test motion (AMC).
+    #[arg(long, default_value = "35_01.amc")]
+    pub test_amc: PathBuf,
+}
+
+/// [`DemoMotions`] read from the data folder.
+#[derive(Debug)]
+pub struct LoadedMotions {
+    /// Where the training motion was found.
+    pub train_path: PathBuf,
+    /// Its skeleton.
+    pub train_skel: haga::mocap::Skeleton,
+    /// The training motion.
+    pub train: haga::mocap::Motion,
+    /// Where the test motion was found.
+    pub test_path: PathBuf,
+    /// Its skeleton.
+    pub test_skel: haga::mocap::Skeleton,
+    /// The test motion.
+    pub test: haga::mocap::Motion,
+}
+
+impl DemoMotions {
+    /// Reads both motions and their skeletons.
+    pub fn load(&self, ctx: &Context) -> Result<LoadedMotions> {
+        let (_, train_skel) = ctx.skeleton(&self.train_asf)?;
+        let (train_path, train) = ctx.motion(&self.train_amc, &train_skel)?;
+        let (_, test_skel) = ctx.skeleton(&self.test_asf)?;
+        let (test_path, test) = ctx.motion(&self.test_amc, &test_skel)?;
+        Ok(LoadedMotions {
+            train_path,
+            train_skel,
+            train,
+            test_path,
+            test_skel,
+            test,
+        })
+    }
+}
+
+impl LoadedMotions {
+    /// The subspace of the whole training motion, named after its file.
+    pub fn learn(&self, rng: &mut impl rand::Rng) -> Result<haga::subspace::MotionSubspace> {
+        let name = self
+            .train_path
+            .file_name()
+            .map_or("train".into(), |n| n.to_string_lossy().into_owned());
+        SubspaceParams::default()
+            .fit(
+                &[TrainingSet::whole(name, &self.train_skel, &self.train)],
+                rng,
+            )
+            .context("learning the subspace")
+    }
+}
+
 /// Runs `haga demo`.
 pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let start = std::time::Instant::now();
-    let (_, train_skel) = ctx.skeleton(&args.train_asf)?;
-    let (train_path, train) = ctx.motion(&args.train_amc, &train_skel)?;
-    let (_, test_skel) = ctx.skeleton(&args.test_asf)?;
-    let (test_path, test) = ctx.motion(&args.test_amc, &test_skel)?;
+    let m = args.motions.load(ctx)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let mut text = String::new();
     // 1. Learn.
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(args.seed);
-    let name = train_path
-        .file_name()
-        .map_or("train".into(), |n| n.to_string_lossy().into_owned());
-    let model = SubspaceParams::default()
-        .fit(&[TrainingSet::whole(name, &train_skel, &train)], &mut rng)
-        .context("learning the subspace")?;
+    let model = m.learn(&mut rng)?;
     model.save(&args.out.join("model.json"))?;
     outln!(
         text,
         "1. learned a {}-dimensional walking subspace from {} ({} frames): {}/model.json",
         model.dim(),
-        train_path.display(),
-        train.len(),
+        m.train_path.display(),
+        m.train.len(),
         args.out.display()
     );
     // 2. Render the test sequence.
     let seq = render_sequence(
-        &test_skel,
-        &test,
+        &m.test_skel,
+        &m.test,
         &SequenceParams {
             seed: args.seed,
             ..SequenceParams::default()
         },
     )?;
     let frames_dir = args.out.join("frames");
-    super::render::write_sequence(&frames_dir, &test_skel, &seq)?;
+    super::render::write_sequence(&frames_dir, &m.test_skel, &seq)?;
     outln!(
         text,
         "2. rendered {} frames of {} at {} Hz (side view, noise 1, independent renderer): {}/",
         seq.masks.len(),
-        test_path.display(),
+        m.test_path.display(),
         seq.frame_rate,
         frames_dir.display()
     );
@@ -138,7 +190,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     );
     // 4. Evaluate.
     let est = tracked.motion(seq.frame_rate);
-    let report = evaluate(&test_skel, &seq.truth_camera, &est.frames)?;
+    let report = evaluate(&m.test_skel, &seq.truth_camera, &est.frames)?;
     let refs = reference_errors(&model, &seq.truth);
     let mut json = report_json(&report, Some(refs));
     if let Some(o) = json.as_object_mut() {

@@ -292,6 +292,33 @@ mod tests {
         }
     }
 
+    /// Runs `opt` on the `n`-gene sphere with exact costs and with early stopping, from the
+    /// same seed: both results and how often the second stopped early.
+    fn both_ways<O: Optimizer>(
+        opt: &mut O,
+        n: usize,
+        budget: usize,
+        seed: u64,
+    ) -> (OptimResult, OptimResult, usize) {
+        let mut exact = Problem::new(sphere(n), budget);
+        let mut early = Problem::new(
+            EarlySphere {
+                inner: sphere(n),
+                stopped: 0,
+            },
+            budget,
+        );
+        let mut r1 = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut r2 = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let a = opt
+            .minimize(&mut exact, &mut r1, &mut super::super::NoObserver)
+            .unwrap();
+        let b = opt
+            .minimize(&mut early, &mut r2, &mut super::super::NoObserver)
+            .unwrap();
+        (a, b, early.function().stopped)
+    }
+
     #[test]
     fn stopping_early_changes_nothing() {
         use crate::optim::{Acceptance, Aga, AgaParams};
@@ -304,49 +331,17 @@ mod tests {
             ..HagaParams::default()
         };
         for (k, params) in [elitist, annealed].into_iter().enumerate() {
-            let mut exact = Problem::new(sphere(8), 3000);
-            let mut early = Problem::new(
-                EarlySphere {
-                    inner: sphere(8),
-                    stopped: 0,
-                },
-                3000,
-            );
-            let aga_params = params.aga;
-            let mut h = Haga { params };
-            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
-            let a = h
-                .minimize(&mut exact, &mut rng, &mut super::super::NoObserver)
-                .unwrap();
-            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
-            let b = h
-                .minimize(&mut early, &mut rng, &mut super::super::NoObserver)
-                .unwrap();
+            let mut aga = Aga { params: params.aga };
+            let (a, b, stopped) = both_ways(&mut Haga { params }, 8, 3000, 9);
             assert_eq!(a, b);
-            let stopped = early.function().stopped;
             // Elitist offspring stop early often; annealed ones never may.
             if k == 0 {
                 assert!(stopped > 1000, "stopped {stopped}");
             } else {
                 assert_eq!(stopped, 0);
             }
-            let mut exact = Problem::new(sphere(6), 1500);
-            let mut early = Problem::new(
-                EarlySphere {
-                    inner: sphere(6),
-                    stopped: 0,
-                },
-                1500,
-            );
-            let mut aga = Aga { params: aga_params };
-            let mut r1 = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
-            let mut r2 = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
-            assert_eq!(
-                aga.minimize(&mut exact, &mut r1, &mut super::super::NoObserver)
-                    .unwrap(),
-                aga.minimize(&mut early, &mut r2, &mut super::super::NoObserver)
-                    .unwrap()
-            );
+            let (a, b, _) = both_ways(&mut aga, 6, 1500, 3);
+            assert_eq!(a, b);
         }
     }
 
