@@ -5,7 +5,8 @@
 //! Run: `cargo run --release -p haga --example track_demo -- 35.asf 35_01.amc [key=value …]`
 //! with keys (see the code for all) lambda, mu, gens, iters, shrink, step, gstep, momentum,
 //! mprior, scan, wide, budget, restarts, tilt, cmaes, noise, yaw, seed, flip, reinit,
-//! and `oracle=1` (restart every frame from the true pose: what the fitness allows locally).
+//! and `oracle=1` (restart every frame from the true pose: what the fitness allows locally),
+//! `oracle0=1` (start from the true pose on the first frame only: what the initialisation costs).
 //! `VERBOSE=1` prints every frame; `TRAIN="09.asf 09_02.amc"` learns from another trial,
 //! `MODEL=walk.json` loads a model file; `adapt=P` (with `awin`, `aframes`, `abudget`,
 //! `astep`, `arange`, `aprior`, `aweight`, `adofs`, `acma`) tracks with posture adaptation.
@@ -27,6 +28,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut sp = SequenceParams::default();
     let mut seed = 1u64;
     let mut oracle = false;
+    let mut oracle_first = false;
     let mut ap: Option<haga::track::AdaptParams> = None;
     for kv in args.iter().skip(2) {
         let (k, v) = kv.split_once('=').ok_or("key=value")?;
@@ -50,6 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "yaw" => sp.view.yaw_deg = x,
             "seed" => seed = x as u64,
             "oracle" => oracle = x > 0.0,
+            "oracle0" => oracle_first = x > 0.0,
             "adapt" => ap.get_or_insert_with(Default::default).passes = x as usize,
             "awin" => ap.get_or_insert_with(Default::default).window = Some(x as usize),
             "aframes" => ap.get_or_insert_with(Default::default).frames = x as usize,
@@ -195,7 +198,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let t = std::time::Instant::now();
         let obs = Observation::from_mask(mask, &ObserveParams::default())?;
         obs_ms += t.elapsed().as_secs_f64() * 1e3;
-        if oracle {
+        if oracle || (oracle_first && est.is_empty()) {
             let t = &seq.truth_camera[est.len()];
             let h = haga::optim::pose::heading_of_root(t.root_rotation);
             tracker.set_state(h, &sub.project(&t.joints));

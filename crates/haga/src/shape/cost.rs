@@ -12,8 +12,11 @@
 //!   neighbours (neighbouring boundary points match neighbouring model points), which makes
 //!   the row's best small early;
 //! * then, for all candidates (vectorised across groups of 8 candidates on a transposed copy
-//!   of the sums, each group's accumulators kept in registers over the sectors), the χ² of
-//!   the 12 angular-sector sums: merging bins never increases χ²;
+//!   of the sums, each group's accumulators kept in registers over the sectors), the L1
+//!   distance of the 12 angular-sector sums, division-free: it is at most the full L1, and
+//!   a group whose 8 values all prove `χ² ≥ L1²/4 ≥ best` is skipped whole (56 % of the
+//!   groups on `haga bench fitness`'s pairs);
+//! * then, for the groups left, the χ² of the sector sums: merging bins never increases χ²;
 //! * then the full L1 distance, since `χ² ≥ L1² / 4` (Cauchy–Schwarz, for histograms
 //!   summing to at most 1);
 //! * and only then χ², which stops early once a partial sum reaches the row's best.
@@ -183,7 +186,19 @@ pub fn paper_cost_within(query: &Descriptors, candidate: &Descriptors, limit: f6
         // Groups of 8 candidates, vectorised across the group (the transposed sums): the χ²
         // of the 12 angular-sector sums, since merging bins never increases χ². The group's
         // accumulators stay in registers across the sectors.
+        // A division-free filter first: χ² ≥ L1²/4 and the L1 of the sector sums is at most
+        // the full L1, so a group whose sector L1s all reach `l1_limit` is skipped whole.
         for g in 0..m.div_ceil(8) {
+            let mut l1s = [0f32; 8];
+            for (s, &qv) in qs.iter().enumerate().take(sb) {
+                let col = &candidate.sector_column(s)[8 * g..8 * g + 8];
+                for (l, &cv) in l1s.iter_mut().zip(col) {
+                    *l += (qv - cv).abs();
+                }
+            }
+            if l1s.iter().all(|&l| l >= l1_limit) {
+                continue;
+            }
             let mut lower = [0f32; 8];
             for (s, &qv) in qs.iter().enumerate().take(sb) {
                 let col = &candidate.sector_column(s)[8 * g..8 * g + 8];
