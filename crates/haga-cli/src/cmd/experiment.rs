@@ -133,6 +133,15 @@ pub struct Table4Args {
     /// Evaluations of the tracker's HAGA initialisation (see `haga track --init-budget`).
     #[arg(long)]
     init_budget: Option<usize>,
+    /// The tracker's candidates per generation (λ; see `haga track --lambda`).
+    #[arg(long)]
+    lambda: Option<usize>,
+    /// The tracker's μ (see `haga track --mu`).
+    #[arg(long)]
+    mu: Option<usize>,
+    /// The tracker's AGA generations per frame (see `haga track --generations`).
+    #[arg(long)]
+    generations: Option<usize>,
     /// Weight of the tracker's temporal prior (see `haga track --temporal-prior`).
     #[arg(long)]
     temporal_prior: Option<f64>,
@@ -785,8 +794,14 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             // Per seed: δ RMS, δ error, true δ RMS, fit cost before, after.
             let mut offsets: Vec<[f64; 5]> = Vec::new();
             for seed in 1..=a.seeds {
-                let mut params =
-                    track_params(a.paper, seq.frame_rate, None, None, None, a.init_budget);
+                let mut params = track_params(
+                    a.paper,
+                    seq.frame_rate,
+                    a.lambda,
+                    a.mu,
+                    a.generations,
+                    a.init_budget,
+                );
                 params.temporal_prior = a.temporal_prior.unwrap_or(params.temporal_prior);
                 params.check()?;
                 let (mut tracked, used) = if a.adapt {
@@ -907,7 +922,8 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         &json!({
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": a.temporal_prior,
-            "smoothing_sigma_frames": sigma, "init_budget": a.init_budget, "models": a.models, "walk_trials": trial_list(walk_trials),
+            "smoothing_sigma_frames": sigma, "init_budget": a.init_budget,
+            "lambda": a.lambda, "mu": a.mu, "generations": a.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,
         }),
     )?;

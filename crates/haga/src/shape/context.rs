@@ -70,12 +70,11 @@ pub struct Descriptors {
     /// Per histogram, its sums over each angular sector, padded to 16 floats: a cheap lower
     /// bound for χ² (see [`super::cost`]).
     pub sectors: Vec<f32>,
-    /// The same sector sums transposed: sector `b` of every histogram at
-    /// `b × sector_stride_t + i` (rows padded to a multiple of 8 with zeros), so a query
-    /// can bound its χ² to all candidates at once.
-    pub sectors_t: Vec<f32>,
-    /// Histograms per row of [`Descriptors::sectors_t`] (`len` rounded up to 8).
-    pub sector_stride_t: usize,
+    /// The same sector sums in groups of 8 histograms: group `g` is `sector_bins × 8` floats,
+    /// sector `b` of histogram `8g + k` at `g × 8 × sector_bins + 8b + k` (the last group
+    /// padded with zeros), so a query can bound its χ² to 8 candidates at once from one
+    /// contiguous block.
+    pub sector_groups: Vec<f32>,
     /// Sectors in use (`min(angular, 16)`).
     pub sector_bins: usize,
 }
@@ -89,9 +88,15 @@ impl Descriptors {
         &self.data[i * self.stride..(i + 1) * self.stride]
     }
 
-    /// Sector `b` of every histogram (padded to [`Descriptors::sector_stride_t`]).
-    pub fn sector_column(&self, b: usize) -> &[f32] {
-        &self.sectors_t[b * self.sector_stride_t..(b + 1) * self.sector_stride_t]
+    /// Number of groups of 8 histograms in [`Descriptors::sector_groups`].
+    pub fn sector_group_count(&self) -> usize {
+        self.len.div_ceil(8)
+    }
+
+    /// Group `g` of [`Descriptors::sector_groups`]: `sector_bins` runs of 8 floats.
+    pub fn sector_group(&self, g: usize) -> &[f32] {
+        let size = 8 * self.sector_bins;
+        &self.sector_groups[g * size..(g + 1) * size]
     }
 
     /// Angular-sector sums of histogram `i` (16 floats; bins of sectors beyond 16 are folded
@@ -277,13 +282,11 @@ impl ShapeContextParams {
             }
         }
         let sb = a.min(SECTOR_STRIDE);
-        let st = n.div_ceil(8) * 8;
         out.sector_bins = sb;
-        out.sector_stride_t = st;
         out.sectors.clear();
         out.sectors.resize(n * SECTOR_STRIDE, 0.0);
-        out.sectors_t.clear();
-        out.sectors_t.resize(sb * st, 0.0);
+        out.sector_groups.clear();
+        out.sector_groups.resize(n.div_ceil(8) * 8 * sb, 0.0);
         for i in 0..n {
             let row = &mut out.data[i * stride..(i + 1) * stride];
             // Integer counts: any summation order is exact.
@@ -306,7 +309,7 @@ impl ShapeContextParams {
                 }
             }
             for (b, &v) in sec[..sb].iter().enumerate() {
-                out.sectors_t[b * st + i] = v;
+                out.sector_groups[(i / 8) * 8 * sb + 8 * b + i % 8] = v;
             }
         }
         Ok(())

@@ -12,7 +12,8 @@
 //!   neighbours (neighbouring boundary points match neighbouring model points), which makes
 //!   the row's best small early;
 //! * then, for all candidates (vectorised across groups of 8 candidates on a transposed copy
-//!   of the sums, each group's accumulators kept in registers over the sectors), the L1
+//!   of the sums, one contiguous block per group, each group's accumulators kept in
+//!   registers over the sectors), the L1
 //!   distance of the 12 angular-sector sums, division-free: it is at most the full L1, and
 //!   a group whose 8 values all prove `χ² ≥ L1²/4 ≥ best` is skipped whole (56 % of the
 //!   groups on `haga bench fitness`'s pairs);
@@ -182,16 +183,16 @@ pub fn paper_cost_within(query: &Descriptors, candidate: &Descriptors, limit: f6
         }
         // χ² ≥ L1²/4, so L1 ≥ 2√best proves a candidate cannot beat the best.
         let mut l1_limit = 2.0 * best.sqrt();
-        let qs = query.sector_row(j);
-        // Groups of 8 candidates, vectorised across the group (the transposed sums): the χ²
-        // of the 12 angular-sector sums, since merging bins never increases χ². The group's
-        // accumulators stay in registers across the sectors.
-        // A division-free filter first: χ² ≥ L1²/4 and the L1 of the sector sums is at most
-        // the full L1, so a group whose sector L1s all reach `l1_limit` is skipped whole.
-        for g in 0..m.div_ceil(8) {
+        let qs = &query.sector_row(j)[..sb];
+        // Groups of 8 candidates, vectorised across the group (one contiguous block of sector
+        // sums each), accumulators in registers across the sectors. A division-free filter
+        // first: χ² ≥ L1²/4 and the L1 of the sector sums is at most the full L1, so a group
+        // whose sector L1s all reach `l1_limit` is skipped whole. Then the χ² of the sector
+        // sums, since merging bins never increases χ².
+        for g in 0..candidate.sector_group_count() {
+            let block = candidate.sector_group(g);
             let mut l1s = [0f32; 8];
-            for (s, &qv) in qs.iter().enumerate().take(sb) {
-                let col = &candidate.sector_column(s)[8 * g..8 * g + 8];
+            for (col, &qv) in block.chunks_exact(8).zip(qs) {
                 for (l, &cv) in l1s.iter_mut().zip(col) {
                     *l += (qv - cv).abs();
                 }
@@ -200,8 +201,7 @@ pub fn paper_cost_within(query: &Descriptors, candidate: &Descriptors, limit: f6
                 continue;
             }
             let mut lower = [0f32; 8];
-            for (s, &qv) in qs.iter().enumerate().take(sb) {
-                let col = &candidate.sector_column(s)[8 * g..8 * g + 8];
+            for (col, &qv) in block.chunks_exact(8).zip(qs) {
                 for (l, &cv) in lower.iter_mut().zip(col) {
                     let d = qv - cv;
                     *l += d * d / (qv + cv + 1e-30);
