@@ -9,7 +9,9 @@
 //! A silhouette cannot tell a pose from its *depth twin*: the body reflected through a plane
 //! facing the camera, i.e. the left–right mirrored pose turned so that its outline is the
 //! same ([`Twins`]). Under orthographic projection the two outlines are identical; under
-//! perspective they differ slightly. The tracker keeps both hypotheses in play.
+//! perspective they differ (the nearer parts are magnified, and the twin's nearer leg is the
+//! other one), which is why the fitness's outline is perspective by default
+//! ([`crate::render::OutlineParams::distance`]). The tracker keeps both hypotheses in play.
 //!
 //! ```no_run
 //! # use haga::{estimate::*, shape::*, subspace::MotionSubspace};
@@ -539,5 +541,59 @@ mod tests {
                 .unwrap();
             assert!(worst <= 2, "image points differ by {worst}e-6 units");
         }
+    }
+
+    #[test]
+    fn perspective_tells_a_pose_from_its_depth_twin() {
+        use crate::render::{OutlineBuffers, OutlineModel, OutlineParams};
+        let d = crate::data::locate_data(None).unwrap();
+        let s = crate::mocap::Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
+        let m = crate::mocap::Motion::from_amc_file(d.join("cmu/07_01.amc"), &s).unwrap();
+        let s = crate::mocap::symmetrized(&s);
+        let twins = Twins::new(&s).unwrap();
+        // A stride seen at 45°: the legs differ in depth.
+        let mut p = m.frames[40].clone();
+        p.root_translation = [0.0; 3];
+        p.root_rotation = [0.0, -45.0, 0.0];
+        let t = twins.twin_pose(&p);
+        // The largest distance from a point of one outline to the other outline's points.
+        let apart = |a: &[[f64; 2]], b: &[[f64; 2]]| {
+            let one_way = |a: &[[f64; 2]], b: &[[f64; 2]]| {
+                a.iter()
+                    .map(|p| {
+                        b.iter()
+                            .map(|q| (p[0] - q[0]).hypot(p[1] - q[1]))
+                            .fold(f64::INFINITY, f64::min)
+                    })
+                    .fold(0.0, f64::max)
+            };
+            one_way(a, b).max(one_way(b, a))
+        };
+        let mut buf = OutlineBuffers::default();
+        let mut gaps = Vec::new();
+        for distance in [0.0, 3.0] {
+            let model = OutlineModel::new(
+                &s,
+                OutlineParams {
+                    distance,
+                    ..OutlineParams::default()
+                },
+            );
+            let a = model.outline(&p, &mut buf).unwrap().to_vec();
+            let b = model.outline(&t, &mut buf).unwrap().to_vec();
+            gaps.push(apart(&a, &b) / s.rest_height());
+        }
+        // Orthographic: the same curve (up to where the 100 samples fall); perspective: the
+        // nearer leg is magnified, the twin's other leg is the nearer one.
+        assert!(
+            gaps[0] < 0.005,
+            "orthographic outlines {:.4} apart",
+            gaps[0]
+        );
+        assert!(
+            gaps[1] > 0.03,
+            "perspective outlines only {:.4} apart",
+            gaps[1]
+        );
     }
 }

@@ -40,6 +40,10 @@ pub struct Args {
     /// Seed of the search.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// The fitness's camera distance in body heights (perspective; 0: orthographic; default
+    /// 3, about 5 m for an adult).
+    #[arg(long)]
+    camera_distance: Option<f64>,
     /// Foreground threshold (0–255).
     #[arg(long, default_value_t = 127)]
     threshold: u8,
@@ -73,12 +77,15 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let model = load_model(&ctx.file(&args.model)?)?;
     let image = ctx.file(&args.image)?;
     let obs = observe(&image, args.threshold)?;
-    let params = EstimateParams {
+    let mut params = EstimateParams {
         optimizer: args.optimizer,
         budget: args.budget,
         restarts: args.restarts,
         ..EstimateParams::default()
     };
+    if let Some(d) = args.camera_distance {
+        params.fitness.outline.distance = super::track::camera_distance(d)?;
+    }
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(args.seed);
     let mut trace = Trace::default();
     let t = std::time::Instant::now();

@@ -86,6 +86,10 @@ pub struct StaticArgs {
     /// Matching cost: paper (Eq. 3), symmetric or assignment.
     #[arg(long, default_value = "paper")]
     cost: haga::shape::CostKind,
+    /// The fitness's camera distance in body heights (perspective; 0: orthographic; default
+    /// 3, about 5 m for an adult).
+    #[arg(long)]
+    camera_distance: Option<f64>,
     /// Output folder: static.md, static.json, images.csv, table3.md, fig8.png/svg.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -145,6 +149,9 @@ pub struct Table4Args {
     /// Weight of the tracker's temporal prior (see `haga track --temporal-prior`).
     #[arg(long)]
     temporal_prior: Option<f64>,
+    /// The fitness's camera distance in body heights (see `haga track --camera-distance`).
+    #[arg(long)]
+    camera_distance: Option<f64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -286,10 +293,13 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
         })
         .collect();
     // The fitness of each image's truth (projected onto the subspace), once per image.
-    let fitness = haga::fitness::FitnessParams {
+    let mut fitness = haga::fitness::FitnessParams {
         cost: a.cost,
         ..Default::default()
     };
+    if let Some(d) = a.camera_distance {
+        fitness.outline.distance = super::track::camera_distance(d)?;
+    }
     let mut buf = FitnessBuffers::default();
     let truth_costs: Vec<f64> = images
         .iter()
@@ -803,6 +813,9 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                     a.init_budget,
                 );
                 params.temporal_prior = a.temporal_prior.unwrap_or(params.temporal_prior);
+                if let Some(d) = a.camera_distance {
+                    params.init.fitness.outline.distance = super::track::camera_distance(d)?;
+                }
                 params.check()?;
                 let (mut tracked, used) = if a.adapt {
                     let (tracked, adaptation, adapted) = with_threads(a.threads, || {
@@ -922,6 +935,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         &json!({
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": a.temporal_prior,
+            "camera_distance": a.camera_distance,
             "smoothing_sigma_frames": sigma, "init_budget": a.init_budget,
             "lambda": a.lambda, "mu": a.mu, "generations": a.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,

@@ -75,6 +75,10 @@ pub struct Args {
     /// mean squared distance from the frame's prediction in step lengths (0: off).
     #[arg(long)]
     temporal_prior: Option<f64>,
+    /// The fitness's camera distance in body heights (perspective; 0: orthographic; default
+    /// 3, about 5 m for an adult).
+    #[arg(long)]
+    camera_distance: Option<f64>,
     /// Per-sequence posture adaptation (beyond the paper): fit a constant joint-angle offset
     /// to the first `--adapt-window` frames' tracked poses, then track the whole sequence
     /// with the adapted model. The offset goes into summary.json.
@@ -141,6 +145,15 @@ pub fn track_params(
     p.generations = generations.unwrap_or(p.generations);
     p.init.budget = init_budget.unwrap_or(p.init.budget);
     p
+}
+
+/// A checked `--camera-distance` (body heights; 0: orthographic).
+pub fn camera_distance(d: f64) -> Result<f64> {
+    if d == 0.0 || (d > 1.0 && d.is_finite()) {
+        Ok(d)
+    } else {
+        bail!("--camera-distance must be 0 (orthographic) or above 1 body height, not {d}")
+    }
 }
 
 /// One frame's CSV row.
@@ -470,6 +483,9 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     params.hypotheses = args.hypotheses;
     params.probe_frames = args.probe_frames;
     params.temporal_prior = args.temporal_prior.unwrap_or(params.temporal_prior);
+    if let Some(d) = args.camera_distance {
+        params.init.fitness.outline.distance = camera_distance(d)?;
+    }
     params.check()?;
     let sigma = smoothing(args.smooth, args.paper, fps)?;
     std::fs::create_dir_all(&args.out)

@@ -3,7 +3,8 @@
 //! Two body models, on purpose (no "inverse crime"):
 //!
 //! * [`outline`] — the model *inside* the fitness function: 2D convolution curves of the
-//!   projected skeleton (paper §2.1, Fig. 2c), orthographic, resampled to 100 points;
+//!   projected skeleton (paper §2.1, Fig. 2c), in perspective from an assumed distance
+//!   (orthographic on request), resampled to 100 points;
 //! * [`silhouette`] — the *independent* renderer that makes the observed test images: 3D
 //!   ellipsoids (tapered limbs, torso, head) under a perspective pinhole camera, rasterised to a
 //!   binary mask, with optional seeded noise that mimics background subtraction (§4.3.4).

@@ -1,9 +1,16 @@
 //! The body outline used inside the fitness function: 2D convolution curves (paper §2.1,
 //! Fig. 2c).
 //!
-//! 1. Forward kinematics of the pose (its global rotation included, translation ignored) and
-//!    orthographic projection onto the image plane: `(u, v) = (x, −y)` (weak perspective: the
-//!    unknown scale and translation do not matter, shape contexts normalise both).
+//! 1. Forward kinematics of the pose (its global rotation included, translation ignored) in
+//!    the camera frame (looking along −z, x right, y up) and perspective projection onto the
+//!    image plane: `(u, v) = k·(x, −y)` with `k = D / (D − z)`, `z` relative to the root and
+//!    `D` the camera's distance ([`OutlineParams::distance`], in rest heights of the
+//!    skeleton). The unknown focal length and translation do not matter (shape contexts
+//!    normalise scale and position); `D` sets how much nearer parts are magnified. Each
+//!    bone's kernel width is scaled by its mean `k` too. `distance = 0` is the orthographic
+//!    (weak-perspective) projection `(x, −y)`. Beyond the paper: at 45° views the
+//!    orthographic outline of a pose equals its depth twin's exactly, while perspective
+//!    tells them apart (README, Tracking).
 //! 2. A scalar field: every bone `b` is a projected segment `a → a + d` carrying the line
 //!    density of its *3D* length `L₃` convolved with a Gaussian of width `σ_b`,
 //!    `F(p) = Σ_b w_b L₃ ∫₀¹ exp(−|a + t d − p|² / 2σ_b²) dt`, in closed form
@@ -39,6 +46,9 @@ pub struct OutlineParams {
     pub iso_sigmas: f64,
     /// Number of points resampled along the outline (the paper: 100).
     pub points: usize,
+    /// Camera distance from the root in rest heights of the skeleton (perspective; 0: the
+    /// orthographic projection). Default 3, about 5 m for an adult.
+    pub distance: f64,
 }
 
 impl Default for OutlineParams {
@@ -47,6 +57,7 @@ impl Default for OutlineParams {
             cells: 40,
             iso_sigmas: 1.5,
             points: 100,
+            distance: 3.0,
         }
     }
 }
@@ -154,6 +165,8 @@ pub struct OutlineModel {
     weight: Vec<f32>,
     length3: Vec<f32>,
     cell: f32,
+    /// Camera distance in ASF units (0: orthographic).
+    depth: f64,
     params: OutlineParams,
     tables: Tables,
     /// Bones by decreasing kernel width: wide bones saturate the trunk first.
@@ -167,6 +180,8 @@ pub struct OutlineBuffers {
     pub joints: JointPositions,
     /// Projected bone segments `(u₀, v₀, u₁, v₁)` of the last pose.
     pub bones_2d: Vec<[f32; 4]>,
+    /// Projected kernel widths of the last pose's bones.
+    sigma: Vec<f32>,
     field: Vec<f32>,
     nx: usize,
     ny: usize,
@@ -206,6 +221,11 @@ impl OutlineModel {
             .map(|b| (b.length * nalgebra::Vector3::from(b.direction).norm()) as f32)
             .collect();
         let cell = (skeleton.rest_height() / params.cells.max(8) as f64) as f32;
+        let depth = if params.distance.is_finite() && params.distance > 0.0 {
+            params.distance * skeleton.rest_height()
+        } else {
+            0.0
+        };
         let mut order: Vec<usize> = (0..sigma.len()).collect();
         order.sort_by(|&a, &b| sigma[b].total_cmp(&sigma[a]));
         Self {
@@ -215,6 +235,7 @@ impl OutlineModel {
             weight,
             length3,
             cell,
+            depth,
             params,
             tables: Tables::new(),
         }
@@ -240,16 +261,32 @@ impl OutlineModel {
         self.fk.forward(pose, &mut buf.joints);
         let n = self.fk.bone_count();
         buf.bones_2d.clear();
+        buf.sigma.clear();
         let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
         let root = buf.joints.root;
+        let d = self.depth;
+        // Magnification of a point `z` nearer the camera than the root (1 when orthographic;
+        // a point at or behind the camera is not finite).
+        let magnify = |z: f64| if d > 0.0 { d / (d - z) } else { 1.0 };
         for b in 0..n {
             let s = buf.joints.bone_start[b] - root;
             let e = buf.joints.bone_end[b] - root;
-            let seg = [s.x as f32, -s.y as f32, e.x as f32, -e.y as f32];
+            let (ks, ke) = (magnify(s.z), magnify(e.z));
+            if !(ks > 0.0 && ke > 0.0) {
+                return Err(RenderError::NonFinitePose);
+            }
+            let seg = [
+                (ks * s.x) as f32,
+                (-ks * s.y) as f32,
+                (ke * e.x) as f32,
+                (-ke * e.y) as f32,
+            ];
             if !seg.iter().all(|v| v.is_finite()) {
                 return Err(RenderError::NonFinitePose);
             }
-            let m = 3.0 * self.sigma[b];
+            let sigma = self.sigma[b] * (0.5 * (ks + ke)) as f32;
+            buf.sigma.push(sigma);
+            let m = 3.0 * sigma;
             lo[0] = lo[0].min(seg[0].min(seg[2]) - m);
             lo[1] = lo[1].min(seg[1].min(seg[3]) - m);
             hi[0] = hi[0].max(seg[0].max(seg[2]) + m);
@@ -270,7 +307,7 @@ impl OutlineModel {
             if self.length3[b] <= 0.0 {
                 continue;
             }
-            self.splat(b, buf.bones_2d[b], buf, nx, ny, origin);
+            self.splat(b, buf.bones_2d[b], buf.sigma[b], buf, nx, ny, origin);
         }
         self.march(buf);
         self.resample(buf);
@@ -280,18 +317,21 @@ impl OutlineModel {
         Ok(&buf.points)
     }
 
-    /// Adds bone `b`'s field to the grid nodes within 3σ of its segment.
+    /// Adds bone `b`'s field to the grid nodes within 3σ of its segment, for its projected
+    /// kernel width `sigma` (the bone scaled as a whole by its magnification: `w_b L₃` and
+    /// the segment's `σ/ℓ` are unchanged, so only σ enters).
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn splat(
         &self,
         b: usize,
         seg: [f32; 4],
+        sigma: f32,
         buf: &mut OutlineBuffers,
         nx: usize,
         ny: usize,
         origin: [f32; 2],
     ) {
-        let sigma = self.sigma[b];
         let h = self.cell;
         let reach = 3.0 * sigma;
         let (ax, ay) = (seg[0], seg[1]);
