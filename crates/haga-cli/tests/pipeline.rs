@@ -135,6 +135,9 @@ fn estimate_track_and_eval_work_end_to_end() {
     track(d, "frames", "f120", &args).success();
     assert_eq!(sigma("f120"), 6.0);
     track(d, "frames", "bad", &["--smooth", "-1"]).code(2);
+    track(d, "frames", "bad", &["--camera-distance", "0.5"])
+        .code(2)
+        .stderr(predicate::str::contains("--camera-distance"));
     // The adaptation options need --adapt.
     track(d, "frames", "bad", &["--adapt-window", "4"]).code(2);
     for f in [

@@ -40,10 +40,8 @@ pub struct Args {
     /// Seed of the search.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// The fitness's camera distance in body heights (perspective; 0: orthographic; default
-    /// 3, about 5 m for an adult).
-    #[arg(long)]
-    camera_distance: Option<f64>,
+    #[command(flatten)]
+    camera: super::CameraArgs,
     /// Foreground threshold (0–255).
     #[arg(long, default_value_t = 127)]
     threshold: u8,
@@ -83,9 +81,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         restarts: args.restarts,
         ..EstimateParams::default()
     };
-    if let Some(d) = args.camera_distance {
-        params.fitness.outline.distance = super::track::camera_distance(d)?;
-    }
+    args.camera.apply(&mut params.fitness)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(args.seed);
     let mut trace = Trace::default();
     let t = std::time::Instant::now();

@@ -86,10 +86,8 @@ pub struct StaticArgs {
     /// Matching cost: paper (Eq. 3), symmetric or assignment.
     #[arg(long, default_value = "paper")]
     cost: haga::shape::CostKind,
-    /// The fitness's camera distance in body heights (perspective; 0: orthographic; default
-    /// 3, about 5 m for an adult).
-    #[arg(long)]
-    camera_distance: Option<f64>,
+    #[command(flatten)]
+    camera: super::CameraArgs,
     /// Output folder: static.md, static.json, images.csv, table3.md, fig8.png/svg.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -149,9 +147,8 @@ pub struct Table4Args {
     /// Weight of the tracker's temporal prior (see `haga track --temporal-prior`).
     #[arg(long)]
     temporal_prior: Option<f64>,
-    /// The fitness's camera distance in body heights (see `haga track --camera-distance`).
-    #[arg(long)]
-    camera_distance: Option<f64>,
+    #[command(flatten)]
+    camera: super::CameraArgs,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -297,9 +294,7 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
         cost: a.cost,
         ..Default::default()
     };
-    if let Some(d) = a.camera_distance {
-        fitness.outline.distance = super::track::camera_distance(d)?;
-    }
+    a.camera.apply(&mut fitness)?;
     let mut buf = FitnessBuffers::default();
     let truth_costs: Vec<f64> = images
         .iter()
@@ -813,9 +808,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                     a.init_budget,
                 );
                 params.temporal_prior = a.temporal_prior.unwrap_or(params.temporal_prior);
-                if let Some(d) = a.camera_distance {
-                    params.init.fitness.outline.distance = super::track::camera_distance(d)?;
-                }
+                a.camera.apply(&mut params.init.fitness)?;
                 params.check()?;
                 let (mut tracked, used) = if a.adapt {
                     let (tracked, adaptation, adapted) = with_threads(a.threads, || {
@@ -935,7 +928,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         &json!({
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": a.temporal_prior,
-            "camera_distance": a.camera_distance,
+            "camera_distance": a.camera.camera_distance,
             "smoothing_sigma_frames": sigma, "init_budget": a.init_budget,
             "lambda": a.lambda, "mu": a.mu, "generations": a.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,

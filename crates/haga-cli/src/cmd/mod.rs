@@ -70,6 +70,31 @@ impl Context {
 }
 
 /// Writes an output file atomically, with the path in the error.
+/// The fitness's camera model, shared by the commands that score poses.
+#[derive(Debug, Clone, Copy, Default, clap::Args)]
+pub struct CameraArgs {
+    /// The fitness's camera distance in body heights (perspective; 0: orthographic; default
+    /// 3, about 5 m for an adult).
+    #[arg(long)]
+    pub camera_distance: Option<f64>,
+}
+
+impl CameraArgs {
+    /// Applies `--camera-distance` (if given) to fitness parameters.
+    pub fn apply(&self, fitness: &mut haga::fitness::FitnessParams) -> Result<()> {
+        match self.camera_distance {
+            None => Ok(()),
+            Some(d) if d == 0.0 || (d > 1.0 && d.is_finite()) => {
+                fitness.outline.distance = d;
+                Ok(())
+            }
+            Some(d) => anyhow::bail!(
+                "--camera-distance must be 0 (orthographic) or above 1 body height, not {d}"
+            ),
+        }
+    }
+}
+
 pub fn write_output(path: &Path, bytes: &[u8]) -> Result<()> {
     haga::io::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
 }

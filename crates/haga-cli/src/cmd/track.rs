@@ -75,10 +75,8 @@ pub struct Args {
     /// mean squared distance from the frame's prediction in step lengths (0: off).
     #[arg(long)]
     temporal_prior: Option<f64>,
-    /// The fitness's camera distance in body heights (perspective; 0: orthographic; default
-    /// 3, about 5 m for an adult).
-    #[arg(long)]
-    camera_distance: Option<f64>,
+    #[command(flatten)]
+    camera: super::CameraArgs,
     /// Per-sequence posture adaptation (beyond the paper): fit a constant joint-angle offset
     /// to the first `--adapt-window` frames' tracked poses, then track the whole sequence
     /// with the adapted model. The offset goes into summary.json.
@@ -145,15 +143,6 @@ pub fn track_params(
     p.generations = generations.unwrap_or(p.generations);
     p.init.budget = init_budget.unwrap_or(p.init.budget);
     p
-}
-
-/// A checked `--camera-distance` (body heights; 0: orthographic).
-pub fn camera_distance(d: f64) -> Result<f64> {
-    if d == 0.0 || (d > 1.0 && d.is_finite()) {
-        Ok(d)
-    } else {
-        bail!("--camera-distance must be 0 (orthographic) or above 1 body height, not {d}")
-    }
 }
 
 /// One frame's CSV row.
@@ -483,9 +472,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     params.hypotheses = args.hypotheses;
     params.probe_frames = args.probe_frames;
     params.temporal_prior = args.temporal_prior.unwrap_or(params.temporal_prior);
-    if let Some(d) = args.camera_distance {
-        params.init.fitness.outline.distance = camera_distance(d)?;
-    }
+    args.camera.apply(&mut params.init.fitness)?;
     params.check()?;
     let sigma = smoothing(args.smooth, args.paper, fps)?;
     std::fs::create_dir_all(&args.out)
@@ -499,6 +486,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         "seed": args.seed,
         "paper_mode": args.paper,
         "smoothing_sigma_frames": sigma,
+        "camera_distance_body_heights": params.init.fitness.outline.distance,
     });
     let (mut tracked, used_model) = if args.adapt {
         let adapt = adapt_params(args.adapt_passes, args.adapt_window, args.adapt_dofs)?;

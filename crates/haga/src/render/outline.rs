@@ -46,8 +46,9 @@ pub struct OutlineParams {
     pub iso_sigmas: f64,
     /// Number of points resampled along the outline (the paper: 100).
     pub points: usize,
-    /// Camera distance from the root in rest heights of the skeleton (perspective; 0: the
-    /// orthographic projection). Default 3, about 5 m for an adult.
+    /// Camera distance from the root in rest heights of the skeleton (perspective; 0, or any
+    /// value that is not a positive number, gives the orthographic projection). Default 3,
+    /// about 5 m for an adult.
     pub distance: f64,
 }
 
