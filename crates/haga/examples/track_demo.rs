@@ -4,7 +4,8 @@
 //!
 //! Run: `cargo run --release -p haga --example track_demo -- 35.asf 35_01.amc [key=value …]`
 //! with keys (see the code for all) lambda, mu, gens, iters, shrink, step, gstep, momentum,
-//! mprior, scan, wide, budget, restarts, tilt, cmaes, noise, yaw, seed, flip, reinit,
+//! mprior, scan, wide, budget, restarts, tilt, cmaes, noise, yaw, seed, flip, reinit, dist
+//! (the fitness's camera distance in body heights, 0: orthographic),
 //! and `oracle=1` (restart every frame from the true pose: what the fitness allows locally),
 //! `oracle0=1` (start from the true pose on the first frame only: what the initialisation costs).
 //! `VERBOSE=1` prints every frame; `TRAIN="09.asf 09_02.amc"` learns from another trial,
@@ -96,6 +97,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
             "tprior" => tp.temporal_prior = x,
+            "dist" => tp.init.fitness.outline.distance = x,
             "flip" => tp.flip_margin = x,
             "reinit" => tp.reinit_factor = x,
             _ => return Err(format!("unknown key {k}").into()),
