@@ -32,13 +32,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let train = Motion::from_amc_file(cmu.join(&train_amc), &train_skel)?;
     let skel = Skeleton::from_asf_file(cmu.join(&test_asf))?;
     let test = Motion::from_amc_file(cmu.join(&test_amc), &skel)?;
-    let mut mirrored = train.clone();
     let train_mirror = Mirror::new(&train_skel)?;
-    for f in &mut mirrored.frames {
-        let mut j = vec![0.0; f.joints.len()];
-        train_mirror.mirror_joints_into(&f.joints, &mut j);
-        f.joints = j;
-    }
+    let mut mirrored = train.clone();
+    mirrored.frames = train
+        .frames
+        .iter()
+        .map(|f| train_mirror.mirror_pose(f))
+        .collect();
     let plain = TrainingSet::whole(train_amc.as_str(), &train_skel, &train);
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
     let sub = SubspaceParams::default().fit(std::slice::from_ref(&plain), &mut rng)?;

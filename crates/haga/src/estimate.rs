@@ -490,14 +490,20 @@ mod tests {
         assert_eq!(one.evaluations, 300);
     }
 
-    #[test]
-    fn depth_twin_has_the_same_orthographic_outline_shape() {
+    /// 07_01 on its symmetrized skeleton (exact mirror images need equal left and right bone
+    /// lengths), with the skeleton's twins.
+    fn symmetric_walk() -> (crate::mocap::Skeleton, crate::mocap::Motion, Twins) {
         let d = crate::data::locate_data(None).unwrap();
         let s = crate::mocap::Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
         let m = crate::mocap::Motion::from_amc_file(d.join("cmu/07_01.amc"), &s).unwrap();
-        // Exact mirror images need equal left and right bone lengths.
         let s = crate::mocap::symmetrized(&s);
         let twins = Twins::new(&s).unwrap();
+        (s, m, twins)
+    }
+
+    #[test]
+    fn depth_twin_has_the_same_orthographic_outline_shape() {
+        let (s, m, twins) = symmetric_walk();
         let fk = Kinematics::new(&s);
         let mut a = crate::kinematics::JointPositions::default();
         let mut b = crate::kinematics::JointPositions::default();
@@ -546,11 +552,7 @@ mod tests {
     #[test]
     fn perspective_tells_a_pose_from_its_depth_twin() {
         use crate::render::{OutlineBuffers, OutlineModel, OutlineParams};
-        let d = crate::data::locate_data(None).unwrap();
-        let s = crate::mocap::Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
-        let m = crate::mocap::Motion::from_amc_file(d.join("cmu/07_01.amc"), &s).unwrap();
-        let s = crate::mocap::symmetrized(&s);
-        let twins = Twins::new(&s).unwrap();
+        let (s, m, twins) = symmetric_walk();
         // A stride seen at 45°: the legs differ in depth.
         let mut p = m.frames[40].clone();
         p.root_translation = [0.0; 3];

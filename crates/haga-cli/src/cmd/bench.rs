@@ -378,7 +378,7 @@ fn track(ctx: &Context, a: &TrackArgs) -> Result<Outcome> {
         },
     )?;
     let n = seq.masks.len();
-    let params = super::track::track_params(paper, seq.frame_rate, None, None, None, None);
+    let params = super::track::track_params(paper, seq.frame_rate, &Default::default());
     // (wall seconds, observation seconds, frames) per run.
     let mut best: Option<(f64, f64, Vec<haga::track::FrameResult>)> = None;
     let mut reference: Option<Vec<haga::track::FrameResult>> = None;

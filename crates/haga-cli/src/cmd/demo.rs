@@ -147,7 +147,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     );
     // 3. Track. The model's skeleton is subject 07's; the estimate's joint angles are
     //    compared with subject 35's (the same CMU DOF layout).
-    let params = track_params(args.paper, seq.frame_rate, None, None, None, None);
+    let params = track_params(args.paper, seq.frame_rate, &Default::default());
     let track_dir = args.out.join("track");
     let sigma = smoothing(None, args.paper, seq.frame_rate)?;
     let mut sources: Vec<OverlaySource> = Vec::new();

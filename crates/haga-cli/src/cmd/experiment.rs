@@ -132,18 +132,8 @@ pub struct Table4Args {
     /// 1.5 frames at 30 Hz; off with `--paper`).
     #[arg(long)]
     smooth: Option<f64>,
-    /// Evaluations of the tracker's HAGA initialisation (see `haga track --init-budget`).
-    #[arg(long)]
-    init_budget: Option<usize>,
-    /// The tracker's candidates per generation (λ; see `haga track --lambda`).
-    #[arg(long)]
-    lambda: Option<usize>,
-    /// The tracker's μ (see `haga track --mu`).
-    #[arg(long)]
-    mu: Option<usize>,
-    /// The tracker's AGA generations per frame (see `haga track --generations`).
-    #[arg(long)]
-    generations: Option<usize>,
+    #[command(flatten)]
+    search: super::track::SearchArgs,
     /// Weight of the tracker's temporal prior (see `haga track --temporal-prior`).
     #[arg(long)]
     temporal_prior: Option<f64>,
@@ -799,14 +789,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             // Per seed: δ RMS, δ error, true δ RMS, fit cost before, after.
             let mut offsets: Vec<[f64; 5]> = Vec::new();
             for seed in 1..=a.seeds {
-                let mut params = track_params(
-                    a.paper,
-                    seq.frame_rate,
-                    a.lambda,
-                    a.mu,
-                    a.generations,
-                    a.init_budget,
-                );
+                let mut params = track_params(a.paper, seq.frame_rate, &a.search);
                 params.temporal_prior = a.temporal_prior.unwrap_or(params.temporal_prior);
                 a.camera.apply(&mut params.init.fitness)?;
                 params.check()?;
@@ -929,8 +912,8 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": a.temporal_prior,
             "camera_distance": a.camera.camera_distance,
-            "smoothing_sigma_frames": sigma, "init_budget": a.init_budget,
-            "lambda": a.lambda, "mu": a.mu, "generations": a.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
+            "smoothing_sigma_frames": sigma, "init_budget": a.search.init_budget,
+            "lambda": a.search.lambda, "mu": a.search.mu, "generations": a.search.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,
         }),
     )?;

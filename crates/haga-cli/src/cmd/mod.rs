@@ -69,7 +69,6 @@ impl Context {
     }
 }
 
-/// Writes an output file atomically, with the path in the error.
 /// The fitness's camera model, shared by the commands that score poses.
 #[derive(Debug, Clone, Copy, Default, clap::Args)]
 pub struct CameraArgs {
@@ -95,6 +94,7 @@ impl CameraArgs {
     }
 }
 
+/// Writes an output file atomically, with the path in the error.
 pub fn write_output(path: &Path, bytes: &[u8]) -> Result<()> {
     haga::io::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
 }

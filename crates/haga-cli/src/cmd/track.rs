@@ -43,18 +43,8 @@ pub struct Args {
     /// Skip the overlay images.
     #[arg(long)]
     no_overlays: bool,
-    /// Candidates per generation (λ).
-    #[arg(long)]
-    lambda: Option<usize>,
-    /// Vectors averaged into the progress vector (μ).
-    #[arg(long)]
-    mu: Option<usize>,
-    /// AGA generations per frame.
-    #[arg(long)]
-    generations: Option<usize>,
-    /// Evaluations of the HAGA initialisation (and re-initialisations).
-    #[arg(long)]
-    init_budget: Option<usize>,
+    #[command(flatten)]
+    search: SearchArgs,
     /// The paper's tracker: no prediction from the training motion, no training-pose scan,
     /// no momentum.
     #[arg(long)]
@@ -123,25 +113,35 @@ fn recorded_rate(dir: &Path) -> Option<f64> {
     v.get("frame_rate_hz")?.as_f64().filter(|r| *r > 0.0)
 }
 
+/// The tracker's search settings that the commands running it may override.
+#[derive(Debug, Clone, Copy, Default, clap::Args)]
+pub struct SearchArgs {
+    /// Candidates per generation (λ).
+    #[arg(long)]
+    pub lambda: Option<usize>,
+    /// Vectors averaged into the progress vector (μ).
+    #[arg(long)]
+    pub mu: Option<usize>,
+    /// AGA generations per frame.
+    #[arg(long)]
+    pub generations: Option<usize>,
+    /// Evaluations of the HAGA initialisation (and re-initialisations).
+    #[arg(long)]
+    pub init_budget: Option<usize>,
+}
+
 /// Tracker parameters from the defaults, `--paper` and explicit overrides.
-pub fn track_params(
-    paper: bool,
-    fps: f64,
-    lambda: Option<usize>,
-    mu: Option<usize>,
-    generations: Option<usize>,
-    init_budget: Option<usize>,
-) -> TrackParams {
+pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     let mut p = if paper {
         TrackParams::paper()
     } else {
         TrackParams::default()
     };
     p.frame_rate = fps;
-    p.lambda = lambda.unwrap_or(p.lambda);
-    p.mu = mu.unwrap_or(p.mu);
-    p.generations = generations.unwrap_or(p.generations);
-    p.init.budget = init_budget.unwrap_or(p.init.budget);
+    p.lambda = search.lambda.unwrap_or(p.lambda);
+    p.mu = search.mu.unwrap_or(p.mu);
+    p.generations = search.generations.unwrap_or(p.generations);
+    p.init.budget = search.init_budget.unwrap_or(p.init.budget);
     p
 }
 
@@ -458,14 +458,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         Some(f) => bail!("--fps must be positive, got {f}"),
         None => recorded_rate(&args.frames).unwrap_or(30.0),
     };
-    let mut params = track_params(
-        args.paper,
-        fps,
-        args.lambda,
-        args.mu,
-        args.generations,
-        args.init_budget,
-    );
+    let mut params = track_params(args.paper, fps, &args.search);
     if args.hypotheses == 0 || (args.hypotheses > 1 && args.probe_frames == 0) {
         bail!("--hypotheses must be at least 1, and --probe-frames at least 1 with several");
     }

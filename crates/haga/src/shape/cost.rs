@@ -11,12 +11,11 @@
 //! * each row first scores the successor of the previous row's best candidate and its two
 //!   neighbours (neighbouring boundary points match neighbouring model points), which makes
 //!   the row's best small early;
-//! * then, for all candidates (vectorised across groups of 8 candidates on a transposed copy
-//!   of the sums, one contiguous block per group, each group's accumulators kept in
-//!   registers over the sectors), the L1
-//!   distance of the 12 angular-sector sums, division-free: it is at most the full L1, and
-//!   a group whose 8 values all prove `χ² ≥ L1²/4 ≥ best` is skipped whole (56 % of the
-//!   groups on `haga bench fitness`'s pairs);
+//! * then, for all candidates (vectorised across groups of 8 candidates, each group's
+//!   angular-sector sums one contiguous block, its accumulators kept in registers over the
+//!   sectors), the L1 distance of the 12 sector sums, division-free: it is at most the full
+//!   L1, and a group whose 8 values all prove `χ² ≥ L1²/4 ≥ best` is skipped whole (56 % of
+//!   the groups on `haga bench fitness`'s pairs);
 //! * then, for the groups left, the χ² of the sector sums: merging bins never increases χ²;
 //! * then the full L1 distance, since `χ² ≥ L1² / 4` (Cauchy–Schwarz, for histograms
 //!   summing to at most 1);
