@@ -94,6 +94,27 @@ fn estimate_track_and_eval_work_end_to_end() {
         track(d, "frames", out, &args).success();
     }
     assert!(evals("h3") > evals("h1") + 2.0 * 600.0 / 10.0);
+    // Two passes by default (forward, then backward), one on request; the kept pass is
+    // recorded and every pass's work counted.
+    let args = ["--init-budget", "600", "--no-overlays", "--passes", "1"];
+    track(d, "frames", "p1", &args).success();
+    let passes = |out: &str| -> (Vec<String>, u64) {
+        let s: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join(out).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        let dirs = s["passes"].as_array().unwrap().iter();
+        let dirs = dirs.map(|p| p["direction"].as_str().unwrap().to_string());
+        (dirs.collect(), s["chosen_pass"].as_u64().unwrap())
+    };
+    assert_eq!(passes("p1"), (vec!["forward".to_string()], 0));
+    let (dirs, chosen) = passes("h1");
+    assert_eq!(dirs, ["forward", "backward"]);
+    assert!(chosen < 2);
+    assert!(evals("h1") > evals("p1") + 10.0);
+    track(d, "frames", "bad", &["--passes", "0"])
+        .code(2)
+        .stderr(predicate::str::contains("pass"));
     // Posture adaptation over the first 4 frames: every frame tracked, the offset of the
     // visible DOFs in summary.json, the extra passes counted.
     let args = [

@@ -7,7 +7,9 @@
 //! mprior, scan, wide, budget, restarts, tilt, cmaes, noise, yaw, seed, flip, reinit, dist
 //! (the fitness's camera distance in body heights, 0: orthographic),
 //! and `oracle=1` (restart every frame from the true pose: what the fitness allows locally),
-//! `oracle0=1` (start from the true pose on the first frame only: what the initialisation costs).
+//! `oracle0=1` (start from the true pose on the first frame only: what the initialisation costs),
+//! `passes=N` (tracking passes, default 2; `VERBOSE`, `oracle` and `oracle0` step the frames
+//! one by one in a single forward pass).
 //! `VERBOSE=1` prints every frame; `TRAIN="09.asf 09_02.amc"` learns from another trial,
 //! `MODEL=walk.json` loads a model file; `adapt=P` (with `awin`, `aframes`, `abudget`,
 //! `astep`, `arange`, `aprior`, `aweight`, `adofs`, `acma`) tracks with posture adaptation.
@@ -97,6 +99,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
             "tprior" => tp.temporal_prior = x,
+            "passes" => tp.passes = x as usize,
             "dist" => tp.init.fitness.outline.distance = x,
             "flip" => tp.flip_margin = x,
             "reinit" => tp.reinit_factor = x,
@@ -171,19 +174,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         return Ok(());
     }
-    if tp.hypotheses > 1 {
+    let stepwise = oracle || oracle_first || std::env::var_os("VERBOSE").is_some();
+    if (tp.hypotheses > 1 || tp.passes > 1) && !stepwise {
         let obs = observe_all(&seq)?;
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
         let t0 = std::time::Instant::now();
-        let frames = haga::track::track_sequence(&sub, &tp, &obs, &mut rng, |_| {})?;
+        let multi = haga::track::track_passes(&sub, &tp, &obs, &mut rng, |_| {})?;
         let secs = t0.elapsed().as_secs_f64();
+        let mut frames = multi.frames;
+        let sigma: f64 = std::env::var("SMOOTH")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0.0);
+        haga::track::smooth_track(&sub, &mut frames, sigma);
         let est: Vec<_> = frames.iter().map(|f| f.estimate.pose()).collect();
         let rep = evaluate(&skel, &seq.truth_camera, &est)?;
         let (floor, mean) = reference_errors(&sub, &seq.truth);
+        let sums: Vec<String> = multi
+            .passes
+            .iter()
+            .map(|p| format!("{:.0}", p.summed_cost))
+            .collect();
         println!(
-            "{amc} ({} hypotheses): {:.1} fps, mu {:.2} raw, {:.2} LR, yaw err {:.1} | floor {floor:.2}, mean pose {mean:.2}",
+            "{amc} ({} hypotheses, {} passes, summed costs {}, kept {}, smoothed σ {sigma}): {:.1} fps, {:.0} evals/frame, mu {:.2} raw, {:.2} LR, yaw err {:.1} | floor {floor:.2}, mean pose {mean:.2}",
             tp.hypotheses,
+            tp.passes,
+            sums.join("/"),
+            multi.chosen,
             rep.frames as f64 / secs,
+            frames.iter().map(|f| f.estimate.evaluations).sum::<usize>() as f64 / rep.frames as f64,
             rep.mu_seq_deg,
             rep.mu_seq_lr_deg,
             rep.global_rotation_deg

@@ -398,7 +398,7 @@ fn track(ctx: &Context, a: &TrackArgs) -> Result<Outcome> {
                     observing += t.elapsed();
                     o
                 },
-                |_, _, _| Ok(()),
+                |_, _| Ok(()),
             )
         })?;
         match &reference {

@@ -161,7 +161,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
                 Observation::from_mask(&seq.masks[k], &ObserveParams::default())
                     .with_context(|| format!("frame {}", k + 1))
             },
-            |_, obs, _| {
+            |_, obs| {
                 sources.push(obs.into());
                 Ok(())
             },

@@ -134,9 +134,6 @@ pub struct Table4Args {
     smooth: Option<f64>,
     #[command(flatten)]
     search: super::track::SearchArgs,
-    /// Weight of the tracker's temporal prior (see `haga track --temporal-prior`).
-    #[arg(long)]
-    temporal_prior: Option<f64>,
     #[command(flatten)]
     camera: super::CameraArgs,
     /// Worker threads (default: all cores).
@@ -718,10 +715,13 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             .map(|t| t.trim().trim_end_matches(".amc").to_string())
             .collect()
     });
+    // The tracker settings in effect (defaults, `--paper` and overrides).
+    let eff = track_params(a.paper, 30.0, &a.search);
+    let passes = if a.adapt { 1 } else { eff.passes };
     let mut md = String::new();
     outln!(
         md,
-        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{}, smoothed over σ = {} frames; walking model from {} (m = {}), running model from {} (m = {}).{}\n",
+        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{} ({} pass{}, temporal prior {}), smoothed over σ = {} frames; walking model from {} (m = {}), running model from {} (m = {}).{}\n",
         a.every,
         haga::mocap::CMU_FRAME_RATE / a.every as f64,
         a.noise,
@@ -736,6 +736,9 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         } else {
             ""
         },
+        passes,
+        if passes == 1 { "" } else { "es" },
+        eff.temporal_prior,
         sigma,
         trial_names(walk_trials),
         walk.dim(),
@@ -790,7 +793,6 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             let mut offsets: Vec<[f64; 5]> = Vec::new();
             for seed in 1..=a.seeds {
                 let mut params = track_params(a.paper, seq.frame_rate, &a.search);
-                params.temporal_prior = a.temporal_prior.unwrap_or(params.temporal_prior);
                 a.camera.apply(&mut params.init.fitness)?;
                 params.check()?;
                 let (mut tracked, used) = if a.adapt {
@@ -813,7 +815,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                             seed,
                             obs.len(),
                             |k| Ok(obs[k].clone()),
-                            |_, _, _| Ok(()),
+                            |_, _| Ok(()),
                         )
                     })?;
                     (tracked, model.clone())
@@ -910,10 +912,10 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         &a.out.join("table4.json"),
         &json!({
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
-            "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": a.temporal_prior,
-            "camera_distance": a.camera.camera_distance,
-            "smoothing_sigma_frames": sigma, "init_budget": a.search.init_budget,
-            "lambda": a.search.lambda, "mu": a.search.mu, "generations": a.search.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
+            "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": eff.temporal_prior,
+            "passes": passes, "camera_distance": a.camera.camera_distance,
+            "smoothing_sigma_frames": sigma, "init_budget": eff.init.budget,
+            "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,
         }),
     )?;

@@ -9,7 +9,9 @@ use haga::mocap::bvh::{BvhOptions, to_bvh_string};
 use haga::render::overlay::pose_overlay;
 use haga::render::{OutlineBuffers, OutlineModel};
 use haga::subspace::MotionSubspace;
-use haga::track::{AdaptDofs, AdaptParams, Adaptation, FrameResult, TrackParams, probe_hypotheses};
+use haga::track::{
+    AdaptDofs, AdaptParams, Adaptation, FrameResult, PassSummary, TrackParams, probe_hypotheses,
+};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde_json::json;
@@ -61,10 +63,6 @@ pub struct Args {
     /// 30 Hz, 6 at 120 Hz; 0 or `--paper`: off).
     #[arg(long)]
     smooth: Option<f64>,
-    /// Weight of the temporal prior: candidates are selected by their cost plus this × their
-    /// mean squared distance from the frame's prediction in step lengths (0: off).
-    #[arg(long)]
-    temporal_prior: Option<f64>,
     #[command(flatten)]
     camera: super::CameraArgs,
     /// Per-sequence posture adaptation (beyond the paper): fit a constant joint-angle offset
@@ -128,6 +126,16 @@ pub struct SearchArgs {
     /// Evaluations of the HAGA initialisation (and re-initialisations).
     #[arg(long)]
     pub init_budget: Option<usize>,
+    /// Weight of the temporal prior: candidates are selected by their cost plus this × their
+    /// mean squared distance from the frame's prediction in step lengths (0: off; default
+    /// 0.5, `--paper` 0).
+    #[arg(long)]
+    pub temporal_prior: Option<f64>,
+    /// Tracking passes: each further pass runs the other way through the sequence from the
+    /// previous pass's last estimate, and the pass with the lowest summed cost is kept
+    /// (default 2, `--paper` 1).
+    #[arg(long)]
+    pub passes: Option<usize>,
 }
 
 /// Tracker parameters from the defaults, `--paper` and explicit overrides.
@@ -142,6 +150,8 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p.mu = search.mu.unwrap_or(p.mu);
     p.generations = search.generations.unwrap_or(p.generations);
     p.init.budget = search.init_budget.unwrap_or(p.init.budget);
+    p.temporal_prior = search.temporal_prior.unwrap_or(p.temporal_prior);
+    p.passes = search.passes.unwrap_or(p.passes);
     p
 }
 
@@ -172,6 +182,10 @@ fn csv_row(frame: usize, r: &FrameResult) -> String {
 pub struct Tracked {
     /// Per-frame results.
     pub frames: Vec<FrameResult>,
+    /// The tracking passes (one for the paper's tracker and for posture adaptation).
+    pub passes: Vec<PassSummary>,
+    /// Which of them was kept.
+    pub chosen: usize,
     /// Wall-clock seconds of the tracking (observations included).
     pub seconds: f64,
 }
@@ -196,19 +210,28 @@ impl Tracked {
     }
 }
 
-/// Tracks observations produced one by one by `next_observation`, with a progress bar.
+/// Tracks observations produced one by one by `next_observation`, with a progress bar;
+/// `each` sees every observation once, in order. With several passes
+/// ([`TrackParams::passes`]) the observations are kept for the passes after the first.
 pub fn track_observations(
     model: &MotionSubspace,
     params: TrackParams,
     seed: u64,
     count: usize,
     mut next_observation: impl FnMut(usize) -> Result<haga::shape::Observation> + Send,
-    mut each: impl FnMut(usize, &haga::shape::Observation, &FrameResult) -> Result<()>,
+    mut each: impl FnMut(usize, &haga::shape::Observation) -> Result<()>,
 ) -> Result<Tracked> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let bar = crate::progress::bar(count as u64, "tracking");
+    let passes = params.passes.max(1);
+    let bar = crate::progress::bar((count * passes) as u64, "tracking");
     let start = std::time::Instant::now();
     let mut frames = Vec::with_capacity(count);
+    let mut kept: Vec<haga::shape::Observation> = Vec::new();
+    let mut keep = |obs: haga::shape::Observation| {
+        if passes > 1 {
+            kept.push(obs);
+        }
+    };
     // Competing hypotheses need the probe frames up front.
     let probe = params.probe_len(count);
     let first = (0..probe)
@@ -216,8 +239,9 @@ pub fn track_observations(
         .collect::<Result<Vec<_>>>()?;
     let (mut tracker, probed) =
         probe_hypotheses(model, &params, &first, &mut rng).context("tracking the first frames")?;
-    for (k, (obs, r)) in first.iter().zip(probed).enumerate() {
-        each(k, obs, &r)?;
+    for (k, (obs, r)) in first.into_iter().zip(probed).enumerate() {
+        each(k, &obs)?;
+        keep(obs);
         frames.push(r);
         bar.inc(1);
     }
@@ -234,13 +258,19 @@ pub fn track_observations(
         );
         pending = next;
         let r = r.with_context(|| format!("tracking frame {}", k + 1))?;
-        each(k, &obs, &r)?;
+        each(k, &obs)?;
+        keep(obs);
         frames.push(r);
         bar.inc(1);
     }
+    let multi =
+        haga::track::further_passes(model, &params, &kept, frames, &mut rng, |_| bar.inc(1))
+            .context("tracking the further passes")?;
     bar.finish_and_clear();
     Ok(Tracked {
-        frames,
+        frames: multi.frames,
+        passes: multi.passes,
+        chosen: multi.chosen,
         seconds: start.elapsed().as_secs_f64(),
     })
 }
@@ -274,8 +304,15 @@ pub fn track_adapted_observations(
         haga::track::track_adapted(model, params, adapt, observations, &mut rng, |_| bar.inc(1))
             .context("tracking with adaptation")?;
     bar.finish_and_clear();
+    let single = PassSummary {
+        reversed: false,
+        summed_cost: r.frames.iter().map(|f| f.estimate.cost).sum(),
+        evaluations: r.frames.iter().map(|f| f.estimate.evaluations).sum(),
+    };
     let tracked = Tracked {
         frames: r.frames,
+        passes: vec![single],
+        chosen: 0,
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok((tracked, r.adaptation, r.subspace))
@@ -339,6 +376,11 @@ pub fn write_track_outputs(
         "seconds": tracked.seconds,
         "frame_rate_hz": frame_rate,
         "threads": rayon::current_num_threads(),
+        "passes": tracked.passes.iter().map(|p| json!({
+            "direction": if p.reversed { "backward" } else { "forward" },
+            "summed_cost": p.summed_cost, "evaluations": p.evaluations,
+        })).collect::<Vec<_>>(),
+        "chosen_pass": tracked.chosen,
     });
     if let (Some(s), Some(e)) = (summary.as_object_mut(), extra.as_object()) {
         for (k, v) in e {
@@ -464,7 +506,6 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     }
     params.hypotheses = args.hypotheses;
     params.probe_frames = args.probe_frames;
-    params.temporal_prior = args.temporal_prior.unwrap_or(params.temporal_prior);
     args.camera.apply(&mut params.init.fitness)?;
     params.check()?;
     let sigma = smoothing(args.smooth, args.paper, fps)?;
@@ -504,7 +545,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
                 args.seed,
                 files.len(),
                 &mut observe_frame,
-                |_, obs, _| {
+                |_, obs| {
                     if want_overlays {
                         sources.push(obs.into());
                     }
@@ -530,6 +571,22 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         reinit,
         flips
     );
+    if tracked.passes.len() > 1 {
+        let sums: Vec<String> = tracked
+            .passes
+            .iter()
+            .map(|p| {
+                let dir = if p.reversed { "backward" } else { "forward" };
+                format!("{dir} {:.1}", p.summed_cost)
+            })
+            .collect();
+        outln!(
+            text,
+            "passes (summed cost): {}; kept pass {}",
+            sums.join(", "),
+            tracked.chosen + 1
+        );
+    }
     outln!(
         text,
         "wrote {}/track.amc, track.bvh, track.csv, summary.json{}",

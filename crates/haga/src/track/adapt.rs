@@ -27,7 +27,9 @@
 //!    difference accumulates.
 //! 3. Re-track the window with the adapted model, warm-started from the last pass's first
 //!    frame (the coordinates keep their meaning, so no HAGA initialisation is repeated);
-//!    repeat 2–3 `passes` times; the last pass tracks the whole sequence.
+//!    repeat 2–3 `passes` times; the last pass tracks the whole sequence. Each tracking
+//!    pass here is a single forward one ([`TrackParams::passes`] is not used): the
+//!    alternation is already a multi-pass scheme.
 //!
 //! All evaluations and time of earlier passes are added to the frames they were spent on, and
 //! each fit's to the window's last frame, so frames per second and evaluations per frame stay
@@ -418,7 +420,12 @@ pub fn track_adapted<R: Rng + ?Sized>(
     let mut steps = Vec::new();
     let mut model = subspace.clone();
     let last = if adapt.passes == 0 { n } else { window };
-    let mut frames = track_sequence(&model, track, &observations[..last], rng, &mut tick)?;
+    // Single passes: the alternation re-tracks the sequence itself.
+    let single = TrackParams {
+        passes: 1,
+        ..track.clone()
+    };
+    let mut frames = track_sequence(&model, &single, &observations[..last], rng, &mut tick)?;
     for pass in 0..adapt.passes {
         let start = std::time::Instant::now();
         let picked = spread(frames.len(), adapt.frames);

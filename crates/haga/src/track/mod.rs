@@ -21,10 +21,16 @@
 //! Beyond the paper (all parameters):
 //! * **Prediction**: the search is centred on `x_t + momentum·(x_t − x_{t−1})` (0 gives the
 //!   paper's random walk).
-//! * **Temporal prior** (`temporal_prior`, off by default): candidates — scanned training
+//! * **Temporal prior** (`temporal_prior`, default 0.5): candidates — scanned training
 //!   poses included — are selected by their cost plus `temporal_prior ×` their mean squared
 //!   distance from the prediction in step-length units (a Gaussian dynamics prior in MAP
-//!   form; the reported cost stays Eq. 3's).
+//!   form; the reported cost stays Eq. 3's). It stops the track from jumping to the pose
+//!   with the other leg forward where the legs cross, but also holds on to a poor start,
+//!   hence:
+//! * **Passes** (`passes`, default 2; [`track_passes`]): after the forward pass, one
+//!   backward from its last estimate, where the tracker has locked on; the pass with the
+//!   lower summed cost is kept whole (README, Tracking: 4.11° → 3.49° on trials outside
+//!   Table 4, with 3 generations per frame instead of 6).
 //! * **Posture adaptation** for people the subspace has not seen: [`adapt`].
 //! * **Offline smoothing** of a tracked sequence: [`smooth`].
 //! * **Best of recombinant and candidates**: the recombinant of Eq. (14) is evaluated and
@@ -111,10 +117,14 @@ pub struct TrackParams {
     /// their mean squared distance from the frame's prediction in step-length units
     /// (0: none, the paper).
     pub temporal_prior: f64,
-    /// Hypotheses tracked side by side at the start ([`track_sequence`]; 1: one).
+    /// Hypotheses tracked side by side at the start ([`track_passes`]; 1: one).
     pub hypotheses: usize,
     /// Frames over which the hypotheses compete.
     pub probe_frames: usize,
+    /// Tracking passes over the sequence (beyond the paper; 1 is the paper's single forward
+    /// pass). Pass `k ≥ 1` runs in the opposite direction of pass `k − 1`, started from that
+    /// pass's last estimate; the pass with the lowest summed cost is kept ([`track_passes`]).
+    pub passes: usize,
 }
 
 impl Default for TrackParams {
@@ -122,7 +132,7 @@ impl Default for TrackParams {
         Self {
             mu: 4,
             lambda: 12,
-            generations: 6,
+            generations: 3,
             iterations: 1,
             shrink: 0.6,
             wide_fraction: 0.0,
@@ -141,17 +151,19 @@ impl Default for TrackParams {
             reinit_factor: 2.0,
             reinit_window: 9,
             flip_margin: 0.05,
-            temporal_prior: 0.0,
+            temporal_prior: 0.5,
             hypotheses: 1,
             probe_frames: 10,
+            passes: 2,
         }
     }
 }
 
 impl TrackParams {
-    /// The paper's tracker (§5.1): one (μ/μ, λ) iteration with AGA evolution around the
-    /// previous state, no prediction, no training-pose scan, no re-initialisation and no flip
-    /// handling. Initialised by HAGA like the default, but with 6,000 evaluations instead of
+    /// The paper's tracker (§5.1): one forward pass, one (μ/μ, λ) iteration per frame with 6
+    /// generations of AGA evolution around the previous state, no prediction, no
+    /// training-pose scan, no temporal prior, no re-initialisation and no flip handling.
+    /// Initialised by HAGA like the default, but with 6,000 evaluations instead of
     /// 3,000: without the scan and re-initialisation it cannot recover from a poorer start
     /// (Table 4 setting, 3 seeds: 6.70° instead of 6.10° on the same-subject rows with 3,000;
     /// the default tracker lost nothing measurable, 5.34° against 5.41° and 7.18° against
@@ -166,6 +178,9 @@ impl TrackParams {
             motion_prior: 0.0,
             scan_every: 0,
             iterations: 1,
+            generations: 6,
+            temporal_prior: 0.0,
+            passes: 1,
             reinit_factor: f64::INFINITY,
             flip_margin: f64::INFINITY,
             ..Self::default()
@@ -207,6 +222,9 @@ impl TrackParams {
         if !(self.temporal_prior >= 0.0 && self.temporal_prior.is_finite()) {
             return bad("the temporal prior's weight must be finite and not negative");
         }
+        if self.passes == 0 {
+            return bad("tracking needs at least one pass");
+        }
         if self.reinit_factor.is_nan() || self.reinit_factor <= 1.0 || self.flip_margin.is_nan() {
             return bad("reinit_factor must exceed 1; flip_margin must be a number");
         }
@@ -241,28 +259,135 @@ pub struct Tracker<'a> {
     pool: std::cell::RefCell<Vec<FitnessBuffers>>,
     frames_ahead: usize,
     prediction: Option<Vec<f64>>,
+    reversed: bool,
 }
 
-/// Tracks a whole sequence of observations. With `params.hypotheses > 1`, that many trackers
-/// (independent HAGA initialisations drawn from the caller's RNG) run side by side over the
-/// first `params.probe_frames` frames and only the one with the lowest summed cost goes on
-/// ([`probe_hypotheses`]): the sequence picks the basin that a single silhouette cannot
-/// (beyond the paper). `progress` is called once per frame finished.
+/// Tracks a whole sequence of observations: [`track_passes`]'s frames.
 pub fn track_sequence<R: Rng + ?Sized>(
     subspace: &MotionSubspace,
     params: &TrackParams,
     observations: &[Observation],
     rng: &mut R,
-    mut progress: impl FnMut(usize),
+    progress: impl FnMut(usize),
 ) -> Result<Vec<FrameResult>, EstimateError> {
+    Ok(track_passes(subspace, params, observations, rng, progress)?.frames)
+}
+
+/// One pass of a multi-pass track ([`track_passes`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassSummary {
+    /// Whether the pass ran backwards in time.
+    pub reversed: bool,
+    /// The sum of its per-frame costs (Eq. 3).
+    pub summed_cost: f64,
+    /// Its fitness evaluations.
+    pub evaluations: usize,
+}
+
+/// What [`track_passes`] produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MultiPass {
+    /// The kept pass's frames, in time order; each frame's evaluations and time include
+    /// every pass's work on it.
+    pub frames: Vec<FrameResult>,
+    /// Every pass, in the order run.
+    pub passes: Vec<PassSummary>,
+    /// Index of the kept pass in `passes`.
+    pub chosen: usize,
+}
+
+/// Tracks a whole sequence in `params.passes` passes (beyond the paper).
+///
+/// Pass 0 runs forward from a HAGA initialisation (with `params.hypotheses > 1`, that many
+/// trackers run side by side over the first `params.probe_frames` frames and the one with
+/// the lowest summed cost goes on: [`probe_hypotheses`]). Each further pass runs the other
+/// way, started from the previous pass's last estimate: a tracker that has locked on to the
+/// motion by the end of a pass re-tracks the frames where the previous pass had not (its
+/// start, after a poor initialisation, or a stretch where it had drifted). The pass with
+/// the lowest summed cost over the whole sequence is kept — one choice per sequence, so no
+/// frame is spliced from a different basin. `progress` is called once per frame of every
+/// pass (`passes × frames` times).
+pub fn track_passes<R: Rng + ?Sized>(
+    subspace: &MotionSubspace,
+    params: &TrackParams,
+    observations: &[Observation],
+    rng: &mut R,
+    mut progress: impl FnMut(usize),
+) -> Result<MultiPass, EstimateError> {
+    params.check()?;
     let probe = params.probe_len(observations.len());
-    let (mut tracker, mut out) = probe_hypotheses(subspace, params, &observations[..probe], rng)?;
+    let (mut tracker, mut first) = probe_hypotheses(subspace, params, &observations[..probe], rng)?;
     (0..probe).for_each(&mut progress);
     for (i, obs) in observations.iter().enumerate().skip(probe) {
-        out.push(tracker.step(obs, rng)?);
+        first.push(tracker.step(obs, rng)?);
         progress(i);
     }
-    Ok(out)
+    further_passes(subspace, params, observations, first, rng, progress)
+}
+
+/// Passes 1 … `params.passes − 1` of [`track_passes`], given pass 0's frames (e.g. tracked
+/// while the observations were still arriving); `progress` is called once per frame of
+/// each further pass.
+pub fn further_passes<R: Rng + ?Sized>(
+    subspace: &MotionSubspace,
+    params: &TrackParams,
+    observations: &[Observation],
+    first: Vec<FrameResult>,
+    rng: &mut R,
+    mut progress: impl FnMut(usize),
+) -> Result<MultiPass, EstimateError> {
+    let n = first.len().min(observations.len());
+    let mut runs = vec![first];
+    for k in 1..params.passes {
+        let reversed = k % 2 == 1;
+        let prev = &runs[k - 1];
+        let Some(from) = (if reversed {
+            prev.get(n.wrapping_sub(1))
+        } else {
+            prev.first()
+        }) else {
+            break;
+        };
+        let mut tracker = Tracker::new(subspace, params.clone())?;
+        tracker.set_reversed(reversed);
+        tracker.set_state(from.estimate.heading, &from.estimate.coords);
+        let mut out = Vec::with_capacity(n);
+        for step in 0..n {
+            let i = if reversed { n - 1 - step } else { step };
+            out.push(tracker.step(&observations[i], rng)?);
+            progress(i);
+        }
+        if reversed {
+            out.reverse();
+            // A jump (re-initialisation, flip) on frame i of a backward pass separates it from
+            // frame i + 1; in time order the new segment starts at i + 1, where the smoother
+            // looks for the flags.
+            let flags: Vec<(bool, bool)> = out.iter().map(|f| (f.reinit, f.flipped)).collect();
+            for (i, f) in out.iter_mut().enumerate() {
+                (f.reinit, f.flipped) = i.checked_sub(1).map_or((false, false), |j| flags[j]);
+            }
+        }
+        runs.push(out);
+    }
+    let passes: Vec<PassSummary> = runs
+        .iter()
+        .enumerate()
+        .map(|(k, r)| PassSummary {
+            reversed: k % 2 == 1,
+            summed_cost: r.iter().map(|f| f.estimate.cost).sum(),
+            evaluations: r.iter().map(|f| f.estimate.evaluations).sum(),
+        })
+        .collect();
+    let chosen = (0..runs.len())
+        .min_by(|&a, &b| passes[a].summed_cost.total_cmp(&passes[b].summed_cost))
+        .unwrap_or(0);
+    let mut frames = std::mem::take(&mut runs[chosen]);
+    count_work(&mut frames, &runs);
+    Ok(MultiPass {
+        frames,
+        passes,
+        chosen,
+    })
 }
 
 /// Runs `params.hypotheses` trackers side by side over `observations` (the probe frames) and
@@ -294,19 +419,20 @@ pub fn probe_hypotheses<'a, R: Rng + ?Sized>(
         .min_by(|&a, &b| total(&results[a]).total_cmp(&total(&results[b])))
         .unwrap_or(0);
     let mut out = std::mem::take(&mut results[best]);
-    for (f, frame) in out.iter_mut().enumerate() {
-        frame.estimate.evaluations += results
-            .iter()
-            .filter_map(|r| r.get(f))
-            .map(|r| r.estimate.evaluations)
-            .sum::<usize>();
-        frame.millis += results
-            .iter()
-            .filter_map(|r| r.get(f))
-            .map(|r| r.millis)
-            .sum::<f64>();
-    }
+    count_work(&mut out, &results);
     Ok((trackers.swap_remove(best), out))
+}
+
+/// Adds the evaluations and time that the discarded `others` spent on each frame to the kept
+/// `frames` (the kept run itself must have been taken out of `others`), so that evaluations
+/// per frame and frames per second count all the work.
+fn count_work(frames: &mut [FrameResult], others: &[Vec<FrameResult>]) {
+    for (f, frame) in frames.iter_mut().enumerate() {
+        for other in others.iter().filter_map(|r| r.get(f)) {
+            frame.estimate.evaluations += other.estimate.evaluations;
+            frame.millis += other.millis;
+        }
+    }
 }
 
 /// Root-mean-square frame-to-frame change of each coordinate over consecutive training
@@ -377,7 +503,14 @@ impl<'a> Tracker<'a> {
             pool: std::cell::RefCell::new(Vec::new()),
             frames_ahead: (ratio.round() as usize).max(1),
             prediction: None,
+            reversed: false,
         })
+    }
+
+    /// Declares that the frames arrive in reverse time order (a backward pass): the
+    /// training-motion prediction then steps the training sequence backwards.
+    pub fn set_reversed(&mut self, reversed: bool) {
+        self.reversed = reversed;
     }
 
     /// Sets the state (e.g. a manual initialisation): heading `[yaw, pitch, roll]` and
@@ -522,10 +655,18 @@ impl<'a> Tracker<'a> {
         let r = self.frames_ahead;
         let mut best: Option<(f64, usize)> = None;
         for (i, c) in sub.coords.iter().enumerate() {
-            let j = i + r;
+            // Forward in time: the frame r later; reversed: r earlier.
+            let j = if self.reversed {
+                match i.checked_sub(r) {
+                    Some(j) => j,
+                    None => continue,
+                }
+            } else {
+                i + r
+            };
             if j >= sub.coords.len()
                 || sub.frames[j].source != sub.frames[i].source
-                || sub.frames[j].frame != sub.frames[i].frame + r
+                || sub.frames[i.max(j)].frame != sub.frames[i.min(j)].frame + r
             {
                 continue;
             }
@@ -540,8 +681,9 @@ impl<'a> Tracker<'a> {
             }
         }
         let (_, i) = best?;
+        let j = if self.reversed { i - r } else { i + r };
         Some(
-            sub.coords[i + r]
+            sub.coords[j]
                 .iter()
                 .zip(&sub.coords[i])
                 .map(|(a, b)| a - b)
@@ -885,6 +1027,7 @@ mod tests {
         let mut p = TrackParams::default();
         p.init.budget = 200;
         p.init.restarts = 1;
+        p.passes = 1;
         let single = track_sequence(&sub, &p, &obs, &mut rng, |_| {}).unwrap();
         p.hypotheses = 3;
         p.probe_frames = 2;
@@ -897,6 +1040,84 @@ mod tests {
             3 * single[0].estimate.evaluations
         );
         assert!(multi.iter().all(|f| f.estimate.cost.is_finite()));
+    }
+
+    #[test]
+    fn passes_alternate_keep_the_cheapest_and_count_all_work() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let (s, m, sub) = crate::test_support::walking_07_01(&mut rng);
+        let seq = crate::synthetic::render_sequence(
+            &s,
+            &m,
+            &crate::synthetic::SequenceParams {
+                frames: Some(0..24),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let obs: Vec<Observation> = seq
+            .masks
+            .iter()
+            .map(|k| Observation::from_mask(k, &crate::shape::ObserveParams::default()).unwrap())
+            .collect();
+        let mut p = TrackParams::default();
+        p.init.budget = 200;
+        p.init.restarts = 1;
+        p.passes = 3;
+        let mut calls = vec![0usize; obs.len()];
+        let multi = track_passes(&sub, &p, &obs, &mut rng, |i| calls[i] += 1).unwrap();
+        assert_eq!(multi.frames.len(), obs.len());
+        assert!(
+            calls.iter().all(|&c| c == 3),
+            "progress per frame: {calls:?}"
+        );
+        let dirs: Vec<bool> = multi.passes.iter().map(|q| q.reversed).collect();
+        assert_eq!(dirs, [false, true, false]);
+        // The kept pass has the lowest summed cost, and its frames carry it.
+        let kept = &multi.passes[multi.chosen];
+        assert!(
+            multi
+                .passes
+                .iter()
+                .all(|q| kept.summed_cost <= q.summed_cost)
+        );
+        let sum: f64 = multi.frames.iter().map(|f| f.estimate.cost).sum();
+        assert!((sum - kept.summed_cost).abs() < 1e-9);
+        // Every pass's evaluations are counted on the frames.
+        let evals: usize = multi.frames.iter().map(|f| f.estimate.evaluations).sum();
+        let total: usize = multi.passes.iter().map(|q| q.evaluations).sum();
+        assert_eq!(evals, total);
+        // One pass is the plain forward track.
+        p.passes = 1;
+        let mut r1 = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+        let mut r2 = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+        let one = track_passes(&sub, &p, &obs, &mut r1, |_| {}).unwrap();
+        let mut tracker = Tracker::new(&sub, p.clone()).unwrap();
+        let stepped: Vec<FrameResult> = obs
+            .iter()
+            .map(|o| tracker.step(o, &mut r2).unwrap())
+            .collect();
+        assert_eq!(one.passes.len(), 1);
+        for (a, b) in one.frames.iter().zip(&stepped) {
+            assert_eq!(a.estimate.coords, b.estimate.coords);
+        }
+    }
+
+    #[test]
+    fn reversed_prediction_steps_the_training_motion_backwards() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+        let (_, _, sub) = crate::test_support::walking_07_01(&mut rng);
+        let mut t = Tracker::new(&sub, TrackParams::default()).unwrap();
+        let r = t.frames_ahead;
+        let i = sub.coords.len() / 2;
+        let here = sub.coords[i].clone();
+        let ahead = t.training_step(&here).unwrap();
+        t.set_reversed(true);
+        let back = t.training_step(&here).unwrap();
+        for k in 0..sub.dim() {
+            assert!((ahead[k] - (sub.coords[i + r][k] - here[k])).abs() < 1e-12);
+            assert!((back[k] - (sub.coords[i - r][k] - here[k])).abs() < 1e-12);
+        }
     }
 
     #[test]
@@ -918,6 +1139,11 @@ mod tests {
             };
             assert!(p.check().is_err(), "temporal prior {w} accepted");
         }
+        let p = TrackParams {
+            passes: 0,
+            ..TrackParams::default()
+        };
+        assert!(p.check().is_err());
         assert!(TrackParams::default().check().is_ok());
     }
 }
