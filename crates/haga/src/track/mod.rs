@@ -341,11 +341,9 @@ pub fn further_passes<R: Rng + ?Sized>(
     for k in 1..params.passes {
         let reversed = k % 2 == 1;
         let prev = &runs[k - 1];
-        let Some(from) = (if reversed {
-            prev.get(n.wrapping_sub(1))
-        } else {
-            prev.first()
-        }) else {
+        // A backward pass starts from the last frame, a forward one from the first.
+        let start = if reversed { n.checked_sub(1) } else { Some(0) };
+        let Some(from) = start.and_then(|i| prev.get(i)) else {
             break;
         };
         let mut tracker = Tracker::new(subspace, params.clone())?;
