@@ -580,11 +580,14 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
                 format!("{dir} {:.1}", p.summed_cost)
             })
             .collect();
+        let kept = tracked.passes.get(tracked.chosen).map_or("forward", |p| {
+            if p.reversed { "backward" } else { "forward" }
+        });
         outln!(
             text,
-            "passes (summed cost): {}; kept pass {}",
+            "passes (summed cost): {}; kept the {kept} pass (chosen_pass {} in summary.json)",
             sums.join(", "),
-            tracked.chosen + 1
+            tracked.chosen
         );
     }
     outln!(
