@@ -377,7 +377,7 @@ pub fn write_track_outputs(
         "frame_rate_hz": frame_rate,
         "threads": rayon::current_num_threads(),
         "passes": tracked.passes.iter().map(|p| json!({
-            "direction": if p.reversed { "backward" } else { "forward" },
+            "direction": p.direction(),
             "summed_cost": p.summed_cost, "evaluations": p.evaluations,
         })).collect::<Vec<_>>(),
         "chosen_pass": tracked.chosen,
@@ -575,14 +575,12 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         let sums: Vec<String> = tracked
             .passes
             .iter()
-            .map(|p| {
-                let dir = if p.reversed { "backward" } else { "forward" };
-                format!("{dir} {:.1}", p.summed_cost)
-            })
+            .map(|p| format!("{} {:.1}", p.direction(), p.summed_cost))
             .collect();
-        let kept = tracked.passes.get(tracked.chosen).map_or("forward", |p| {
-            if p.reversed { "backward" } else { "forward" }
-        });
+        let kept = tracked
+            .passes
+            .get(tracked.chosen)
+            .map_or("forward", PassSummary::direction);
         outln!(
             text,
             "passes (summed cost): {}; kept the {kept} pass (chosen_pass {} in summary.json)",

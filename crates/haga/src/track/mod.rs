@@ -284,6 +284,13 @@ pub struct PassSummary {
     pub evaluations: usize,
 }
 
+impl PassSummary {
+    /// `"forward"` or `"backward"`.
+    pub fn direction(&self) -> &'static str {
+        if self.reversed { "backward" } else { "forward" }
+    }
+}
+
 /// What [`track_passes`] produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MultiPass {
