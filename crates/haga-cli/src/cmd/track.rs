@@ -304,14 +304,9 @@ pub fn track_adapted_observations(
         haga::track::track_adapted(model, params, adapt, observations, &mut rng, |_| bar.inc(1))
             .context("tracking with adaptation")?;
     bar.finish_and_clear();
-    let single = PassSummary {
-        reversed: false,
-        summed_cost: r.frames.iter().map(|f| f.estimate.cost).sum(),
-        evaluations: r.frames.iter().map(|f| f.estimate.evaluations).sum(),
-    };
     let tracked = Tracked {
+        passes: vec![PassSummary::of(&r.frames, false)],
         frames: r.frames,
-        passes: vec![single],
         chosen: 0,
         seconds: start.elapsed().as_secs_f64(),
     };

@@ -285,6 +285,15 @@ pub struct PassSummary {
 }
 
 impl PassSummary {
+    /// The summary of a pass's frames.
+    pub fn of(frames: &[FrameResult], reversed: bool) -> Self {
+        Self {
+            reversed,
+            summed_cost: frames.iter().map(|f| f.estimate.cost).sum(),
+            evaluations: frames.iter().map(|f| f.estimate.evaluations).sum(),
+        }
+    }
+
     /// `"forward"` or `"backward"`.
     pub fn direction(&self) -> &'static str {
         if self.reversed { "backward" } else { "forward" }
@@ -377,11 +386,7 @@ pub fn further_passes<R: Rng + ?Sized>(
     let passes: Vec<PassSummary> = runs
         .iter()
         .enumerate()
-        .map(|(k, r)| PassSummary {
-            reversed: k % 2 == 1,
-            summed_cost: r.iter().map(|f| f.estimate.cost).sum(),
-            evaluations: r.iter().map(|f| f.estimate.evaluations).sum(),
-        })
+        .map(|(k, r)| PassSummary::of(r, k % 2 == 1))
         .collect();
     let chosen = (0..runs.len())
         .min_by(|&a, &b| passes[a].summed_cost.total_cmp(&passes[b].summed_cost))
@@ -1011,24 +1016,30 @@ mod tests {
         }
     }
 
-    #[test]
-    fn competing_hypotheses_return_every_frame_and_count_all_work() {
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-        let (s, m, sub) = crate::test_support::walking_07_01(&mut rng);
-        let seq = crate::synthetic::render_sequence(
-            &s,
-            &m,
-            &crate::synthetic::SequenceParams {
-                frames: Some(0..16),
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        let obs: Vec<Observation> = seq
+    /// The 07_01 walking subspace and the observations of `frames` of 07_01 (every 4th frame,
+    /// side view, noise 1).
+    fn walk_observations(
+        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+        frames: std::ops::Range<usize>,
+    ) -> (MotionSubspace, Vec<Observation>) {
+        let (s, m, sub) = crate::test_support::walking_07_01(rng);
+        let params = crate::synthetic::SequenceParams {
+            frames: Some(frames),
+            ..Default::default()
+        };
+        let seq = crate::synthetic::render_sequence(&s, &m, &params).unwrap();
+        let obs = seq
             .masks
             .iter()
             .map(|k| Observation::from_mask(k, &crate::shape::ObserveParams::default()).unwrap())
             .collect();
+        (sub, obs)
+    }
+
+    #[test]
+    fn competing_hypotheses_return_every_frame_and_count_all_work() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+        let (sub, obs) = walk_observations(&mut rng, 0..16);
         let mut p = TrackParams::default();
         p.init.budget = 200;
         p.init.restarts = 1;
@@ -1050,21 +1061,7 @@ mod tests {
     #[test]
     fn passes_alternate_keep_the_cheapest_and_count_all_work() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
-        let (s, m, sub) = crate::test_support::walking_07_01(&mut rng);
-        let seq = crate::synthetic::render_sequence(
-            &s,
-            &m,
-            &crate::synthetic::SequenceParams {
-                frames: Some(0..24),
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        let obs: Vec<Observation> = seq
-            .masks
-            .iter()
-            .map(|k| Observation::from_mask(k, &crate::shape::ObserveParams::default()).unwrap())
-            .collect();
+        let (sub, obs) = walk_observations(&mut rng, 0..24);
         let mut p = TrackParams::default();
         p.init.budget = 200;
         p.init.restarts = 1;
