@@ -115,6 +115,23 @@ fn estimate_track_and_eval_work_end_to_end() {
     track(d, "frames", "bad", &["--passes", "0"])
         .code(2)
         .stderr(predicate::str::contains("pass"));
+    // The passes are fused where they agree (recorded); --fuse-deg 0 keeps the kept pass
+    // alone, a negative threshold is an error.
+    let fused = |out: &str| -> u64 {
+        let s: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join(out).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        s["fused_frames"].as_u64().unwrap()
+    };
+    assert!(fused("h1") <= 10);
+    let args = ["--init-budget", "600", "--no-overlays", "--fuse-deg", "0"];
+    track(d, "frames", "f0", &args).success();
+    assert_eq!(fused("f0"), 0);
+    assert_eq!(fused("p1"), 0);
+    track(d, "frames", "bad", &["--fuse-deg=-1"])
+        .code(2)
+        .stderr(predicate::str::contains("fusion"));
     // Posture adaptation over the first 4 frames: every frame tracked, the offset of the
     // visible DOFs in summary.json, the extra passes counted.
     let args = [

@@ -2,7 +2,8 @@
 //! pick and pose distances, then the summary.
 //!
 //! Run: `cargo run --release -p haga --example landscape_debug -- NOISE [COST]` with COST
-//! `paper` (default), `symmetric` or `assignment`.
+//! `paper` (default), `symmetric` or `assignment`; `CELLS`, `ISO` and `DIST` change the
+//! outline's grid, iso level and camera distance.
 use haga::mocap::{Motion, Skeleton};
 use haga::shape::landscape::{LandscapeParams, landscape};
 use haga::subspace::{SubspaceParams, TrainingSet};
@@ -25,6 +26,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     if let Some(c) = std::env::args().nth(2) {
         params.fitness.cost = c.parse()?;
+    }
+    // Outline variants: CELLS, ISO, DIST (camera distance in body heights, 0: orthographic).
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+    if let Some(v) = env("CELLS") {
+        params.fitness.outline.cells = v as usize;
+    }
+    if let Some(v) = env("ISO") {
+        params.fitness.outline.iso_sigmas = v;
+    }
+    if let Some(v) = env("DIST") {
+        params.fitness.outline.distance = v;
     }
     let t = std::time::Instant::now();
     let r = landscape(&skel, &walk, &sub, &params)?;

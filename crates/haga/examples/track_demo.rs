@@ -3,14 +3,17 @@
 //! it and print μ_seq (raw and left–right resolved) beside the floor and mean-pose rows.
 //!
 //! Run: `cargo run --release -p haga --example track_demo -- 35.asf 35_01.amc [key=value …]`
-//! with keys (see the code for all) lambda, mu, gens, iters, shrink, step, gstep, momentum,
-//! mprior, scan, wide, budget, restarts, tilt, cmaes, noise, yaw, seed, flip, reinit, dist
-//! (the fitness's camera distance in body heights, 0: orthographic),
+//! with keys (see the code for all) lambda, mu, gens, iters, shrink, step, gstep, pstep
+//! (pitch and roll steps), ystep (yaw step), momentum, mprior, scan, wide, budget, restarts,
+//! tilt, cmaes, noise, yaw, seed, flip, reinit, fuse (the passes' fusion threshold), dist
+//! (the fitness's camera distance in body heights, 0: orthographic), cells and iso (the
+//! outline grid and iso level),
 //! and `oracle=1` (restart every frame from the true pose: what the fitness allows locally),
 //! `oracle0=1` (start from the true pose on the first frame only: what the initialisation costs),
 //! `passes=N` (tracking passes, default 2; `VERBOSE`, `oracle` and `oracle0` step the frames
 //! one by one in a single forward pass).
-//! `VERBOSE=1` prints every frame; `TRAIN="09.asf 09_02.amc"` learns from another trial,
+//! `VERBOSE=1` prints every frame (with the costs of the truth, its projection and its depth
+//! twin), `FRAMES=1` every frame of a multi-pass track; `TRAIN="09.asf 09_02.amc"` learns from another trial,
 //! `MODEL=walk.json` loads a model file; `adapt=P` (with `awin`, `aframes`, `abudget`,
 //! `astep`, `arange`, `aprior`, `aweight`, `adofs`, `acma`) tracks with posture adaptation.
 
@@ -48,6 +51,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "widef" => tp.wide_factor = x,
             "step" => tp.coord_step = x,
             "gstep" => tp.global_step_deg = [x / 2.0, x, x / 2.0],
+            "pstep" => {
+                tp.global_step_deg[1] = x;
+                tp.global_step_deg[2] = x;
+            }
+            "ystep" => tp.global_step_deg[0] = x,
             "momentum" => tp.momentum = x,
             "budget" => tp.init.budget = x as usize,
             "restarts" => tp.init.restarts = x as usize,
@@ -100,7 +108,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             "tprior" => tp.temporal_prior = x,
             "passes" => tp.passes = x as usize,
+            "fuse" => tp.fuse_deg = x,
             "dist" => tp.init.fitness.outline.distance = x,
+            "cells" => tp.init.fitness.outline.cells = x as usize,
+            "iso" => tp.init.fitness.outline.iso_sigmas = x,
             "flip" => tp.flip_margin = x,
             "reinit" => tp.reinit_factor = x,
             _ => return Err(format!("unknown key {k}").into()),
@@ -190,17 +201,40 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let est: Vec<_> = frames.iter().map(|f| f.estimate.pose()).collect();
         let rep = evaluate(&skel, &seq.truth_camera, &est)?;
         let (floor, mean) = reference_errors(&sub, &seq.truth);
+        if std::env::var_os("FRAMES").is_some() {
+            let mirror = haga::mocap::Mirror::new(&skel)?;
+            for (k, f) in frames.iter().enumerate() {
+                let t = &seq.truth_camera[k];
+                let th = haga::optim::pose::heading_of_root(t.root_rotation);
+                let mut m = vec![0.0; t.joints.len()];
+                mirror.mirror_joints_into(&f.estimate.joints, &mut m);
+                println!(
+                    "{k:3} cost {:6.2} yaw {:7.1} ({:7.1}) pitch {:5.1} ({:5.1}) roll {:5.1} ({:5.1}) D {:5.2} M {:5.2} flip {}",
+                    f.estimate.cost,
+                    f.estimate.heading[0],
+                    th[0],
+                    f.estimate.heading[1],
+                    th[1],
+                    f.estimate.heading[2],
+                    th[2],
+                    haga::metrics::joint_error_deg(&f.estimate.joints, &t.joints),
+                    haga::metrics::joint_error_deg(&m, &t.joints),
+                    f.flipped
+                );
+            }
+        }
         let sums: Vec<String> = multi
             .passes
             .iter()
             .map(|p| format!("{:.0}", p.summed_cost))
             .collect();
         println!(
-            "{amc} ({} hypotheses, {} passes, summed costs {}, kept {}, smoothed σ {sigma}): {:.1} fps, {:.0} evals/frame, mu {:.2} raw, {:.2} LR, yaw err {:.1} | floor {floor:.2}, mean pose {mean:.2}",
+            "{amc} ({} hypotheses, {} passes, summed costs {}, kept {}, fused {}, smoothed σ {sigma}): {:.1} fps, {:.0} evals/frame, mu {:.2} raw, {:.2} LR, yaw err {:.1} | floor {floor:.2}, mean pose {mean:.2}",
             tp.hypotheses,
             tp.passes,
             sums.join("/"),
             multi.chosen,
+            multi.fused,
             rep.frames as f64 / secs,
             frames.iter().map(|f| f.estimate.evaluations).sum::<usize>() as f64 / rep.frames as f64,
             rep.mu_seq_deg,
@@ -238,7 +272,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let tc = fit.cost_subspace(t.root_rotation, &sub.project(&t.joints), &mut buf)?;
             let tf = fit.cost_joints(t.root_rotation, &t.joints, &mut buf)?;
             let th = haga::optim::pose::heading_of_root(t.root_rotation);
-            print!("truth cost {tc:6.2} (full {tf:6.2}) ");
+            let tw = haga::estimate::Twins::new(&sub.skeleton)?.twin_pose(t);
+            let twc = fit.cost_joints(tw.root_rotation, &tw.joints, &mut buf)?;
+            print!("truth cost {tc:6.2} (full {tf:6.2} twin {twc:6.2}) ");
             println!(
                 "{k:3} cost {:6.2} evals {:4} yaw {:7.1} (true {:7.1}) pitch {:5.1} ({:5.1}) roll {:5.1} ({:5.1}) D {:5.2} M {:5.2} reinit {} flip {}",
                 r.estimate.cost,

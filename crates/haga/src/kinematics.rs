@@ -28,6 +28,20 @@ pub fn wrap_deg(d: f64) -> f64 {
     (d + 180.0).rem_euclid(360.0) - 180.0
 }
 
+/// Eq. (9): mean absolute wrapped difference (degrees) of two joint vectors (0 for empty
+/// ones). Lives here, beside [`wrap_deg`], so that both the tracker and [`crate::metrics`]
+/// can use it without the data flow pointing backwards.
+pub fn joint_error_deg(a: &[f64], b: &[f64]) -> f64 {
+    if a.is_empty() {
+        return 0.0;
+    }
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| wrap_deg(x - y).abs())
+        .sum::<f64>()
+        / a.len() as f64
+}
+
 /// Rotation by `deg` degrees about axis 0 = x, 1 = y, 2 = z.
 pub fn axis_rotation(axis: usize, deg: f64) -> Matrix3<f64> {
     let (s, c) = deg.to_radians().sin_cos();

@@ -50,17 +50,7 @@ pub enum MetricsError {
     Mirror(#[from] MocapError),
 }
 
-/// Eq. (9): mean absolute wrapped difference (degrees) of two joint vectors.
-pub fn joint_error_deg(a: &[f64], b: &[f64]) -> f64 {
-    if a.is_empty() {
-        return 0.0;
-    }
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| wrap_deg(x - y).abs())
-        .sum::<f64>()
-        / a.len() as f64
-}
+pub use crate::kinematics::joint_error_deg;
 
 /// Mean and population standard deviation (Eqs. 10–11).
 pub fn mean_std(v: &[f64]) -> (f64, f64) {

@@ -718,10 +718,11 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     // The tracker settings in effect (defaults, `--paper` and overrides).
     let eff = track_params(a.paper, 30.0, &a.search);
     let passes = if a.adapt { 1 } else { eff.passes };
+    let fuse = if passes > 1 { eff.fuse_deg } else { 0.0 };
     let mut md = String::new();
     outln!(
         md,
-        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{} ({} pass{}, temporal prior {}), smoothed over σ = {} frames; walking model from {} (m = {}), running model from {} (m = {}).{}\n",
+        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{} ({} pass{}{}, temporal prior {}), smoothed over σ = {} frames; walking model from {} (m = {}), running model from {} (m = {}).{}\n",
         a.every,
         haga::mocap::CMU_FRAME_RATE / a.every as f64,
         a.noise,
@@ -738,6 +739,11 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         },
         passes,
         if passes == 1 { "" } else { "es" },
+        if fuse > 0.0 {
+            format!(" fused where they agree within {fuse}°")
+        } else {
+            String::new()
+        },
         eff.temporal_prior,
         sigma,
         trial_names(walk_trials),
@@ -913,7 +919,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         &json!({
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": eff.temporal_prior,
-            "passes": passes, "camera_distance": a.camera.camera_distance,
+            "passes": passes, "fuse_deg": fuse, "camera_distance": a.camera.camera_distance,
             "smoothing_sigma_frames": sigma, "init_budget": eff.init.budget,
             "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,

@@ -136,6 +136,11 @@ pub struct SearchArgs {
     /// (default 2, `--paper` 1).
     #[arg(long)]
     pub passes: Option<usize>,
+    /// Fuse the passes where they agree: a frame where another pass's joint angles lie
+    /// within this mean absolute difference (degrees) of the kept pass's gets the mean of
+    /// their states (0: the kept pass alone; default 5).
+    #[arg(long, value_name = "DEG")]
+    pub fuse_deg: Option<f64>,
 }
 
 /// Tracker parameters from the defaults, `--paper` and explicit overrides.
@@ -152,6 +157,7 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p.init.budget = search.init_budget.unwrap_or(p.init.budget);
     p.temporal_prior = search.temporal_prior.unwrap_or(p.temporal_prior);
     p.passes = search.passes.unwrap_or(p.passes);
+    p.fuse_deg = search.fuse_deg.unwrap_or(p.fuse_deg);
     p
 }
 
@@ -186,6 +192,8 @@ pub struct Tracked {
     pub passes: Vec<PassSummary>,
     /// Which of them was kept.
     pub chosen: usize,
+    /// Frames fused with agreeing passes ([`haga::track::MultiPass::fused`]).
+    pub fused: usize,
     /// Wall-clock seconds of the tracking (observations included).
     pub seconds: f64,
 }
@@ -271,6 +279,7 @@ pub fn track_observations(
         frames: multi.frames,
         passes: multi.passes,
         chosen: multi.chosen,
+        fused: multi.fused,
         seconds: start.elapsed().as_secs_f64(),
     })
 }
@@ -308,6 +317,7 @@ pub fn track_adapted_observations(
         passes: vec![PassSummary::of(&r.frames, false)],
         frames: r.frames,
         chosen: 0,
+        fused: 0,
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok((tracked, r.adaptation, r.subspace))
@@ -376,6 +386,7 @@ pub fn write_track_outputs(
             "summed_cost": p.summed_cost, "evaluations": p.evaluations,
         })).collect::<Vec<_>>(),
         "chosen_pass": tracked.chosen,
+        "fused_frames": tracked.fused,
     });
     if let (Some(s), Some(e)) = (summary.as_object_mut(), extra.as_object()) {
         for (k, v) in e {
@@ -578,9 +589,11 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             .map_or("forward", PassSummary::direction);
         outln!(
             text,
-            "passes (summed cost): {}; kept the {kept} pass (chosen_pass {} in summary.json)",
+            "passes (summed cost): {}; kept the {kept} pass (chosen_pass {} in summary.json), fused with an agreeing pass on {} of {} frames",
             sums.join(", "),
-            tracked.chosen
+            tracked.chosen,
+            tracked.fused,
+            tracked.frames.len()
         );
     }
     outln!(

@@ -30,7 +30,9 @@
 //! * **Passes** (`passes`, default 2; [`track_passes`]): after the forward pass, one
 //!   backward from its last estimate, where the tracker has locked on; the pass with the
 //!   lower summed cost is kept whole (README, Tracking: 4.11° → 3.49° on trials outside
-//!   Table 4, with 3 generations per frame instead of 6).
+//!   Table 4, with 3 generations per frame instead of 6); on frames where the passes agree
+//!   (`fuse_deg`, default 5° of mean joint-angle difference) their states are averaged
+//!   (3.49° → 3.42°).
 //! * **Posture adaptation** for people the subspace has not seen: [`adapt`].
 //! * **Offline smoothing** of a tracked sequence: [`smooth`].
 //! * **Best of recombinant and candidates**: the recombinant of Eq. (14) is evaluated and
@@ -63,7 +65,7 @@ pub use smooth::smooth_track;
 
 use crate::estimate::{Estimate, EstimateError, EstimateParams, Twins, estimate, pose_space};
 use crate::fitness::{Fitness, FitnessBuffers};
-use crate::kinematics::wrap_deg;
+use crate::kinematics::{joint_error_deg, wrap_deg};
 use crate::optim::OptimError;
 use crate::optim::pose::{PoseSpace, root_of_heading};
 use crate::shape::Observation;
@@ -125,6 +127,11 @@ pub struct TrackParams {
     /// pass). Pass `k ≥ 1` runs in the opposite direction of pass `k − 1`, started from that
     /// pass's last estimate; the pass with the lowest summed cost is kept ([`track_passes`]).
     pub passes: usize,
+    /// Fusion of the passes (beyond the paper; [`track_passes`]): on each frame where
+    /// another pass's joint angles lie within this mean absolute difference (degrees, Eq. 9)
+    /// of the kept pass's, the frame's state is the mean of those passes' states (0: the
+    /// kept pass alone).
+    pub fuse_deg: f64,
 }
 
 impl Default for TrackParams {
@@ -155,6 +162,7 @@ impl Default for TrackParams {
             hypotheses: 1,
             probe_frames: 10,
             passes: 2,
+            fuse_deg: 5.0,
         }
     }
 }
@@ -181,6 +189,7 @@ impl TrackParams {
             generations: 6,
             temporal_prior: 0.0,
             passes: 1,
+            fuse_deg: 0.0,
             reinit_factor: f64::INFINITY,
             flip_margin: f64::INFINITY,
             ..Self::default()
@@ -224,6 +233,9 @@ impl TrackParams {
         }
         if self.passes == 0 {
             return bad("tracking needs at least one pass");
+        }
+        if self.fuse_deg.is_nan() || self.fuse_deg < 0.0 {
+            return bad("the fusion threshold must not be negative");
         }
         if self.reinit_factor.is_nan() || self.reinit_factor <= 1.0 || self.flip_margin.is_nan() {
             return bad("reinit_factor must exceed 1; flip_margin must be a number");
@@ -310,6 +322,9 @@ pub struct MultiPass {
     pub passes: Vec<PassSummary>,
     /// Index of the kept pass in `passes`.
     pub chosen: usize,
+    /// Frames whose state is the mean of the kept pass and the passes that agree with it
+    /// there ([`TrackParams::fuse_deg`]).
+    pub fused: usize,
 }
 
 /// Tracks a whole sequence in `params.passes` passes (beyond the paper).
@@ -321,8 +336,16 @@ pub struct MultiPass {
 /// motion by the end of a pass re-tracks the frames where the previous pass had not (its
 /// start, after a poor initialisation, or a stretch where it had drifted). The pass with
 /// the lowest summed cost over the whole sequence is kept — one choice per sequence, so no
-/// frame is spliced from a different basin. `progress` is called once per frame of every
-/// pass (`passes × frames` times).
+/// frame is spliced from a different basin.
+///
+/// Then the passes are fused where they agree (`params.fuse_deg`, default 5°): where two
+/// passes tracked the same basin their errors are partly independent, so their mean is
+/// closer to the truth than either. The per-frame joint-angle difference between a forward
+/// and a backward pass is bimodal — mostly 0–4° in the same basin, a second mode at 6–11°
+/// where one pass has the other leg forward — and 5° lies in the trough between the modes
+/// (README, Tracking). A fused frame's cost is evaluated afresh (one evaluation, counted);
+/// its flags stay the kept pass's. `progress` is called once per frame of every pass
+/// (`passes × frames` times).
 pub fn track_passes<R: Rng + ?Sized>(
     subspace: &MotionSubspace,
     params: &TrackParams,
@@ -392,12 +415,79 @@ pub fn further_passes<R: Rng + ?Sized>(
         .min_by(|&a, &b| passes[a].summed_cost.total_cmp(&passes[b].summed_cost))
         .unwrap_or(0);
     let mut frames = std::mem::take(&mut runs[chosen]);
+    let fused = fuse_agreeing(subspace, params, observations, &runs, &mut frames)?;
     count_work(&mut frames, &runs);
     Ok(MultiPass {
         frames,
         passes,
         chosen,
+        fused,
     })
+}
+
+/// Replaces each frame of the kept pass `frames` (already taken out of `runs`) by the mean
+/// state of itself and every other pass whose joint angles lie within
+/// `params.fuse_deg` of it on that frame, with its cost evaluated afresh (in parallel over
+/// the frames; the evaluation and the time are counted on the frame); returns how many
+/// frames were fused.
+fn fuse_agreeing(
+    subspace: &MotionSubspace,
+    params: &TrackParams,
+    observations: &[Observation],
+    runs: &[Vec<FrameResult>],
+    frames: &mut [FrameResult],
+) -> Result<usize, EstimateError> {
+    if params.fuse_deg <= 0.0 || runs.len() < 2 {
+        return Ok(0);
+    }
+    let start = std::time::Instant::now();
+    let tracker = Tracker::new(subspace, params.clone())?;
+    // The fused states, by frame: the yaw averaged as offsets from the kept pass's, so the
+    // mean does not jump across ±180°.
+    let fused: Vec<(usize, Vec<f64>)> = frames
+        .iter()
+        .enumerate()
+        .filter_map(|(f, kept)| {
+            let base = Tracker::state_of(&kept.estimate);
+            let mut sum = base.clone();
+            sum[0] = 0.0;
+            let mut count = 1usize;
+            for other in runs.iter().filter_map(|r| r.get(f)) {
+                if joint_error_deg(&kept.estimate.joints, &other.estimate.joints) >= params.fuse_deg
+                {
+                    continue;
+                }
+                let x = Tracker::state_of(&other.estimate);
+                sum[0] += wrap_deg(x[0] - base[0]);
+                for (s, v) in sum[1..].iter_mut().zip(&x[1..]) {
+                    *s += v;
+                }
+                count += 1;
+            }
+            (count > 1).then(|| {
+                let mut x: Vec<f64> = sum.iter().map(|v| v / count as f64).collect();
+                x[0] += base[0];
+                tracker.clamp(&mut x);
+                (f, x)
+            })
+        })
+        .collect();
+    let costs: Vec<f64> = fused
+        .par_iter()
+        .map_init(FitnessBuffers::default, |buf, (f, x)| {
+            Fitness::new(subspace, &observations[*f], params.init.fitness)
+                .cost_subspace(root_of_heading([x[0], x[1], x[2]]), &x[3..], buf)
+                .unwrap_or(f64::INFINITY)
+        })
+        .collect();
+    // The fusion's time, shared evenly by the fused frames.
+    let millis = start.elapsed().as_secs_f64() * 1e3 / fused.len().max(1) as f64;
+    for ((f, x), cost) in fused.iter().zip(costs) {
+        let frame = &mut frames[*f];
+        frame.estimate = tracker.estimate_of(x, cost, frame.estimate.evaluations + 1);
+        frame.millis += millis;
+    }
+    Ok(fused.len())
 }
 
 /// Runs `params.hypotheses` trackers side by side over `observations` (the probe frames) and
@@ -1066,6 +1156,8 @@ mod tests {
         p.init.budget = 200;
         p.init.restarts = 1;
         p.passes = 3;
+        // Unfused, the frames are the kept pass's (fusion: the next test).
+        p.fuse_deg = 0.0;
         let mut calls = vec![0usize; obs.len()];
         let multi = track_passes(&sub, &p, &obs, &mut rng, |i| calls[i] += 1).unwrap();
         assert_eq!(multi.frames.len(), obs.len());
@@ -1103,6 +1195,57 @@ mod tests {
         for (a, b) in one.frames.iter().zip(&stepped) {
             assert_eq!(a.estimate.coords, b.estimate.coords);
         }
+    }
+
+    #[test]
+    fn fusion_averages_agreeing_passes_and_counts_its_evaluations() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let (sub, obs) = walk_observations(&mut rng, 0..24);
+        let mut p = TrackParams::default();
+        p.init.budget = 200;
+        p.init.restarts = 1;
+        let run = |fuse_deg: f64| {
+            let p = TrackParams {
+                fuse_deg,
+                ..p.clone()
+            };
+            let mut r = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+            track_passes(&sub, &p, &obs, &mut r, |_| {}).unwrap()
+        };
+        let plain = run(0.0);
+        let fused = run(p.fuse_deg);
+        assert_eq!(plain.fused, 0);
+        assert_eq!(plain.passes, fused.passes);
+        assert_eq!(plain.chosen, fused.chosen);
+        assert!(fused.fused > 0, "no frame fused");
+        let mut buf = FitnessBuffers::default();
+        let mut changed = 0;
+        for ((a, b), o) in plain.frames.iter().zip(&fused.frames).zip(&obs) {
+            if a.estimate == b.estimate {
+                continue;
+            }
+            changed += 1;
+            // One fresh evaluation, counted, and the cost is the fused state's own.
+            assert_eq!(b.estimate.evaluations, a.estimate.evaluations + 1);
+            let fit = Fitness::new(&sub, o, p.init.fitness);
+            let c = fit
+                .cost_subspace(b.estimate.global, &b.estimate.coords, &mut buf)
+                .unwrap();
+            assert!(
+                (c - b.estimate.cost).abs() < 1e-9,
+                "{c} against {}",
+                b.estimate.cost
+            );
+            // With two passes the fused joints are the midpoint of two vectors that lie
+            // within the threshold of each other (reconstruction is affine).
+            let d = joint_error_deg(&a.estimate.joints, &b.estimate.joints);
+            assert!(
+                d < p.fuse_deg / 2.0 + 1e-9,
+                "fused pose {d}° from the kept one"
+            );
+            assert_eq!((a.reinit, a.flipped), (b.reinit, b.flipped));
+        }
+        assert_eq!(changed, fused.fused);
     }
 
     #[test]
@@ -1146,6 +1289,13 @@ mod tests {
             ..TrackParams::default()
         };
         assert!(p.check().is_err());
+        for d in [-1.0, f64::NAN] {
+            let p = TrackParams {
+                fuse_deg: d,
+                ..TrackParams::default()
+            };
+            assert!(p.check().is_err(), "fusion threshold {d} accepted");
+        }
         assert!(TrackParams::default().check().is_ok());
     }
 }
