@@ -157,6 +157,21 @@ impl ShapeContextParams {
     /// # Ok::<(), haga::shape::ShapeError>(())
     /// ```
     pub fn compute(&self, points: &[[f64; 2]], out: &mut Descriptors) -> Result<(), ShapeError> {
+        struct Op<'a>(&'a ShapeContextParams, &'a [[f64; 2]], &'a mut Descriptors);
+        impl pulp::WithSimd for Op<'_> {
+            type Output = Result<(), ShapeError>;
+            #[inline(always)]
+            fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+                self.0.compute_impl(self.1, self.2)
+            }
+        }
+        pulp::Arch::new().dispatch(Op(self, points, out))
+    }
+
+    /// The body of [`ShapeContextParams::compute`], inlined into the CPU-specific copies that
+    /// [`pulp::Arch::dispatch`] makes (see [`crate::shape`] on vector instructions).
+    #[inline(always)]
+    fn compute_impl(&self, points: &[[f64; 2]], out: &mut Descriptors) -> Result<(), ShapeError> {
         self.check()?;
         let n = points.len();
         if n < 2 {
@@ -342,6 +357,7 @@ const OPPOSITE_PAPER: [u8; 64] = {
 /// against the sector borders at 30°, 60°, 90°, 120° and 150° by the sign of a cross product
 /// (for angles in [0°, 180°), `θ ≥ φ ⇔ sin(θ − φ) ≥ 0 ⇔ cos φ·y − sin φ·x ≥ 0`). Axis
 /// directions fall where atan2 puts them; (0, 0) gives bin 0 like atan2(0, 0).
+#[inline(always)]
 fn codes_paper(
     xi: f32,
     yi: f32,
@@ -382,8 +398,34 @@ fn angular_bin_atan2(dx: f64, dy: f64, a: usize) -> usize {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+
+    /// A wobbly closed curve of `n` points (a silhouette-like set, irregular spacing).
+    pub(crate) fn wobbly(n: usize, phase: f64) -> Vec<[f64; 2]> {
+        (0..n)
+            .map(|i| {
+                let t =
+                    std::f64::consts::TAU * (i as f64 + 0.3 * (i as f64 * 1.7).sin()) / n as f64;
+                let r = 50.0 + 12.0 * (3.0 * t + phase).sin() + 5.0 * (7.0 * t).cos();
+                [200.0 + r * t.cos(), 150.0 + 1.6 * r * t.sin()]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn dispatched_descriptors_equal_the_baseline_build_bit_for_bit() {
+        // `compute` runs the copy compiled for the CPU's widest vectors; `compute_impl`
+        // called here is compiled for the baseline target. They must agree exactly.
+        let p = ShapeContextParams::default();
+        for phase in [0.0, 0.7, 2.1] {
+            let pts = wobbly(100, phase);
+            let (mut a, mut b) = (Descriptors::default(), Descriptors::default());
+            p.compute(&pts, &mut a).unwrap();
+            p.compute_impl(&pts, &mut b).unwrap();
+            assert_eq!(a, b);
+        }
+    }
 
     /// The angular bin of the paper's fast path (no radial edge is reached).
     fn angular_bin_12(dx: f64, dy: f64) -> u32 {

@@ -45,7 +45,7 @@ pub fn chi2(g: &[f32], h: &[f32]) -> f64 {
 }
 
 /// χ² over padded rows (length a multiple of 8), 8 accumulators, branch-free.
-#[inline]
+#[inline(always)]
 pub fn chi2_fast(g: &[f32], h: &[f32]) -> f32 {
     let mut acc = [0f32; 8];
     for (a, b) in g.chunks_exact(8).zip(h.chunks_exact(8)) {
@@ -60,7 +60,7 @@ pub fn chi2_fast(g: &[f32], h: &[f32]) -> f32 {
 /// χ² over padded rows, or any value ≥ `limit` as soon as a partial sum proves the result is
 /// at least `limit` (partial sums of non-negative terms are lower bounds). Chunks are taken
 /// from the end: the outer radial rings hold most of the mass and settle the question first.
-#[inline]
+#[inline(always)]
 pub fn chi2_bounded(g: &[f32], h: &[f32], limit: f32) -> f32 {
     let twice = 2.0 * limit;
     let mut total = 0f32;
@@ -84,7 +84,7 @@ pub fn chi2_bounded(g: &[f32], h: &[f32], limit: f32) -> f32 {
 }
 
 /// L1 distance over padded rows, 8 accumulators.
-#[inline]
+#[inline(always)]
 fn l1(g: &[f32], h: &[f32]) -> f32 {
     let mut acc = [0f32; 8];
     for (a, b) in g.chunks_exact(8).zip(h.chunks_exact(8)) {
@@ -157,6 +157,21 @@ pub fn paper_cost(query: &Descriptors, candidate: &Descriptors) -> f64 {
 /// is exactly [`paper_cost`]'s (the same operations in the same order). Searches that only
 /// compare a candidate against a known threshold use it to stop early on hopeless ones.
 pub fn paper_cost_within(query: &Descriptors, candidate: &Descriptors, limit: f64) -> f64 {
+    struct Op<'a>(&'a Descriptors, &'a Descriptors, f64);
+    impl pulp::WithSimd for Op<'_> {
+        type Output = f64;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _: S) -> f64 {
+            paper_cost_within_impl(self.0, self.1, self.2)
+        }
+    }
+    pulp::Arch::new().dispatch(Op(query, candidate, limit))
+}
+
+/// The body of [`paper_cost_within`], inlined into the CPU-specific copies that
+/// [`pulp::Arch::dispatch`] makes (see [`crate::shape`] on vector instructions).
+#[inline(always)]
+fn paper_cost_within_impl(query: &Descriptors, candidate: &Descriptors, limit: f64) -> f64 {
     debug_assert_eq!(query.stride, candidate.stride);
     let m = candidate.len;
     if m == 0 {
@@ -323,6 +338,27 @@ fn hungarian(n: usize, m: usize, a: &dyn Fn(usize, usize) -> f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::shape::ShapeContextParams;
+    use crate::shape::context::tests::wobbly;
+
+    #[test]
+    fn dispatched_cost_equals_the_baseline_build_bit_for_bit() {
+        // `paper_cost_within` runs the copy compiled for the CPU's widest vectors;
+        // `paper_cost_within_impl` called here is compiled for the baseline target.
+        let p = ShapeContextParams::default();
+        let (mut q, mut c) = (Descriptors::default(), Descriptors::default());
+        p.compute(&wobbly(100, 0.0), &mut q).unwrap();
+        for phase in [0.2, 1.0, 3.0] {
+            p.compute(&wobbly(100, phase), &mut c).unwrap();
+            let full = paper_cost_within_impl(&q, &c, f64::INFINITY);
+            assert!(full > 0.0);
+            for limit in [f64::INFINITY, full, 0.5 * full] {
+                let a = paper_cost_within(&q, &c, limit);
+                let b = paper_cost_within_impl(&q, &c, limit);
+                assert_eq!(a.to_bits(), b.to_bits(), "phase {phase}, limit {limit}");
+            }
+        }
+    }
 
     #[test]
     fn hungarian_solves_a_small_case() {

@@ -11,6 +11,20 @@
 //!
 //! Shape contexts and the matching costs are hand-written: no maintained Rust crate offers
 //! them (OpenCV's extractor is the peer benchmark, see `bench/`).
+//!
+//! # Vector instructions
+//!
+//! The descriptor and Eq. (3) loops are plain Rust over lanes of 8 floats that the compiler
+//! vectorises. A default x86-64 build may only assume SSE2 (4 floats per instruction), so
+//! [`ShapeContextParams::compute`] and [`cost::paper_cost_within`] run their bodies through
+//! [`pulp::Arch::dispatch`]: it detects AVX2/FMA once at run time and calls a copy of the
+//! body compiled for them (8 floats per instruction), or the baseline copy on older CPUs.
+//! Only code inlined into that copy gets the wider instructions, hence the
+//! `#[inline(always)]` bodies and χ²/L1 helpers. pulp is used because calling code built
+//! for instructions the build does not assume needs `unsafe` after the feature check, and
+//! the workspace forbids `unsafe`. Both copies give bit-identical results (unit-tested):
+//! Rust neither contracts `a·b + c` into a fused multiply–add nor reorders float sums on its
+//! own, so the wider vectors perform the same operations in the same order.
 
 pub mod context;
 pub mod cost;
