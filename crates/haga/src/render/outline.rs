@@ -260,6 +260,23 @@ impl OutlineModel {
         buf: &'b mut OutlineBuffers,
     ) -> Result<&'b [[f64; 2]], RenderError> {
         self.fk.forward(pose, &mut buf.joints);
+        struct Op<'a>(&'a OutlineModel, &'a mut OutlineBuffers);
+        impl pulp::WithSimd for Op<'_> {
+            type Output = Result<(), RenderError>;
+            #[inline(always)]
+            fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+                self.0.outline_impl(self.1)
+            }
+        }
+        pulp::Arch::new().dispatch(Op(self, buf))?;
+        Ok(&buf.points)
+    }
+
+    /// The body of [`OutlineModel::outline`] after forward kinematics, inlined into the
+    /// CPU-specific copies that [`pulp::Arch::dispatch`] makes (see `haga::shape`, "Vector
+    /// instructions"; results are bit-identical, unit-tested).
+    #[inline(always)]
+    fn outline_impl(&self, buf: &mut OutlineBuffers) -> Result<(), RenderError> {
         let n = self.fk.bone_count();
         buf.bones_2d.clear();
         buf.sigma.clear();
@@ -315,13 +332,13 @@ impl OutlineModel {
         if buf.points.is_empty() {
             return Err(RenderError::EmptyOutline);
         }
-        Ok(&buf.points)
+        Ok(())
     }
 
     /// Adds bone `b`'s field to the grid nodes within 3σ of its segment, for its projected
     /// kernel width `sigma` (the bone scaled as a whole by its magnification: `w_b L₃` and
     /// the segment's `σ/ℓ` are unchanged, so only σ enters).
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn splat(
         &self,
@@ -454,6 +471,7 @@ impl OutlineModel {
     }
 
     /// Marching squares at the iso level 1 into `buf.segments`.
+    #[inline(always)]
     fn march(&self, buf: &mut OutlineBuffers) {
         buf.segments.clear();
         let (nx, ny, h, o) = (buf.nx, buf.ny, self.cell, buf.origin);
@@ -570,6 +588,26 @@ fn seg_len(s: &[f32; 4]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn dispatched_outline_equals_the_baseline_build_bit_for_bit() {
+        // `outline` runs the copy compiled for the CPU's widest vectors; `outline_impl`
+        // called here is compiled for the baseline target.
+        let d = crate::data::locate_data(None).unwrap();
+        let skel = Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
+        let walk = crate::mocap::Motion::from_amc_file(d.join("cmu/07_01.amc"), &skel).unwrap();
+        let model = OutlineModel::new(&skel, OutlineParams::default());
+        let (mut a, mut b) = (OutlineBuffers::default(), OutlineBuffers::default());
+        for pose in walk.frames.iter().step_by(40) {
+            let mut pose = pose.clone();
+            pose.root_rotation = [0.0, 90.0, 0.0];
+            let pa = model.outline(&pose, &mut a).unwrap().to_vec();
+            model.fk.forward(&pose, &mut b.joints);
+            model.outline_impl(&mut b).unwrap();
+            assert_eq!(pa, b.points);
+            assert_eq!(a.field, b.field);
+        }
+    }
 
     #[test]
     fn tables_are_accurate() {

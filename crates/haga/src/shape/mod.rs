@@ -16,7 +16,8 @@
 //!
 //! The descriptor and Eq. (3) loops are plain Rust over lanes of 8 floats that the compiler
 //! vectorises. A default x86-64 build may only assume SSE2 (4 floats per instruction), so
-//! [`ShapeContextParams::compute`] and [`cost::paper_cost_within`] run their bodies through
+//! [`ShapeContextParams::compute`], [`cost::paper_cost_within`] and the fitness outline
+//! ([`crate::render::OutlineModel::outline`], after forward kinematics) run their bodies through
 //! [`pulp::Arch::dispatch`]: it detects AVX2/FMA once at run time and calls a copy of the
 //! body compiled for them (8 floats per instruction), or the baseline copy on older CPUs.
 //! Only code inlined into that copy gets the wider instructions, hence the
