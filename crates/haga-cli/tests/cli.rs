@@ -345,7 +345,8 @@ fn bench_outline_prints_figures() {
         .assert()
         .success()
         .stdout(predicate::str::contains("outlines per second"))
-        .stdout(predicate::str::contains("frames per second"));
+        .stdout(predicate::str::contains("frames per second"))
+        .stdout(predicate::str::is_match("vector instructions +(AVX2/FMA|baseline)").unwrap());
 }
 
 #[test]

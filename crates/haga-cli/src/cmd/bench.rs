@@ -192,6 +192,11 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             outln!(out, "  failed outlines       {failures}");
             outln!(
                 out,
+                "  vector instructions   {}",
+                haga::shape::vector_instructions()
+            );
+            outln!(
+                out,
                 "  target                ≥ 20000 per second: {}",
                 if 1.0 / per >= 20_000.0 {
                     "met"
@@ -298,6 +303,11 @@ fn fitness(
         "fitness ({} silhouettes of {}, side view, noise 1, one thread, fastest of 8 rounds)",
         obs.len(),
         amc.display()
+    );
+    outln!(
+        out,
+        "  vector instructions               {}",
+        haga::shape::vector_instructions()
     );
     outln!(
         out,
@@ -467,6 +477,11 @@ fn track(ctx: &Context, a: &TrackArgs) -> Result<Outcome> {
         &mut out,
         "frames per second, whole sequence",
         format!("{fps:.1} ({seconds:.2} s)"),
+    );
+    line(
+        &mut out,
+        "vector instructions",
+        haga::shape::vector_instructions().into(),
     );
     line(
         &mut out,

@@ -36,6 +36,21 @@ pub use context::{Descriptors, ShapeContextParams};
 pub use cost::{CostKind, chi2, matching_cost, matching_cost_within};
 pub use observe::{Observation, ObserveParams};
 
+/// The vector instructions the dispatched loops run with on this CPU (see "Vector
+/// instructions" above), for benchmark reports.
+///
+/// ```
+/// let isa = haga::shape::vector_instructions();
+/// assert!(!isa.is_empty());
+/// ```
+pub fn vector_instructions() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if let pulp::Arch::V3(_) = pulp::Arch::new() {
+        return "AVX2/FMA (chosen at run time)";
+    }
+    "baseline (the CPU lacks AVX2/FMA, or this is not x86-64)"
+}
+
 /// Errors of the shape module.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
