@@ -205,21 +205,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mirror = haga::mocap::Mirror::new(&skel)?;
             for (k, f) in frames.iter().enumerate() {
                 let t = &seq.truth_camera[k];
-                let th = haga::optim::pose::heading_of_root(t.root_rotation);
-                let mut m = vec![0.0; t.joints.len()];
-                mirror.mirror_joints_into(&f.estimate.joints, &mut m);
+                let (yaw, rest) = against_truth(&f.estimate, t, &mirror);
                 println!(
-                    "{k:3} cost {:6.2} yaw {:7.1} ({:7.1}) pitch {:5.1} ({:5.1}) roll {:5.1} ({:5.1}) D {:5.2} M {:5.2} flip {}",
-                    f.estimate.cost,
-                    f.estimate.heading[0],
-                    th[0],
-                    f.estimate.heading[1],
-                    th[1],
-                    f.estimate.heading[2],
-                    th[2],
-                    haga::metrics::joint_error_deg(&f.estimate.joints, &t.joints),
-                    haga::metrics::joint_error_deg(&m, &t.joints),
-                    f.flipped
+                    "{k:3} cost {:6.2} yaw {yaw} {rest} flip {}",
+                    f.estimate.cost, f.flipped
                 );
             }
         }
@@ -271,28 +260,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mut buf = haga::fitness::FitnessBuffers::default();
             let tc = fit.cost_subspace(t.root_rotation, &sub.project(&t.joints), &mut buf)?;
             let tf = fit.cost_joints(t.root_rotation, &t.joints, &mut buf)?;
-            let th = haga::optim::pose::heading_of_root(t.root_rotation);
             let tw = haga::estimate::Twins::new(&sub.skeleton)?.twin_pose(t);
             let twc = fit.cost_joints(tw.root_rotation, &tw.joints, &mut buf)?;
             print!("truth cost {tc:6.2} (full {tf:6.2} twin {twc:6.2}) ");
+            let (yaw, rest) = against_truth(&r.estimate, t, &haga::mocap::Mirror::new(&skel)?);
+            let yaw = yaw.replacen('(', "(true ", 1);
             println!(
-                "{k:3} cost {:6.2} evals {:4} yaw {:7.1} (true {:7.1}) pitch {:5.1} ({:5.1}) roll {:5.1} ({:5.1}) D {:5.2} M {:5.2} reinit {} flip {}",
-                r.estimate.cost,
-                r.estimate.evaluations,
-                r.estimate.heading[0],
-                th[0],
-                r.estimate.heading[1],
-                th[1],
-                r.estimate.heading[2],
-                th[2],
-                haga::metrics::joint_error_deg(&r.estimate.joints, &t.joints),
-                ({
-                    let mut m = vec![0.0; t.joints.len()];
-                    haga::mocap::Mirror::new(&skel)?.mirror_joints_into(&r.estimate.joints, &mut m);
-                    haga::metrics::joint_error_deg(&m, &t.joints)
-                }),
-                r.reinit,
-                r.flipped
+                "{k:3} cost {:6.2} evals {:4} yaw {yaw} {rest} reinit {} flip {}",
+                r.estimate.cost, r.estimate.evaluations, r.reinit, r.flipped
             );
         }
         est.push(r.estimate.pose());
@@ -354,6 +329,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         mean
     );
     Ok(())
+}
+
+/// An estimate's columns beside the truth's: the yaw `"{est} ({true})"`, then pitch, roll,
+/// the joint error D (Eq. 9) and the error M of its left–right mirror.
+fn against_truth(
+    e: &haga::estimate::Estimate,
+    truth: &haga::mocap::Pose,
+    mirror: &haga::mocap::Mirror,
+) -> (String, String) {
+    let th = haga::optim::pose::heading_of_root(truth.root_rotation);
+    let mut m = vec![0.0; truth.joints.len()];
+    mirror.mirror_joints_into(&e.joints, &mut m);
+    (
+        format!("{:7.1} ({:7.1})", e.heading[0], th[0]),
+        format!(
+            "pitch {:5.1} ({:5.1}) roll {:5.1} ({:5.1}) D {:5.2} M {:5.2}",
+            e.heading[1],
+            th[1],
+            e.heading[2],
+            th[2],
+            haga::metrics::joint_error_deg(&e.joints, &truth.joints),
+            haga::metrics::joint_error_deg(&m, &truth.joints)
+        ),
+    )
 }
 
 /// The observations of every frame of a rendered sequence.

@@ -480,14 +480,21 @@ fn fuse_agreeing(
                 .unwrap_or(f64::INFINITY)
         })
         .collect();
-    // The fusion's time, shared evenly by the fused frames.
+    // The fusion's time, shared evenly by the frames it evaluated. A mean state the outline
+    // cannot render (no finite cost) leaves the kept pass's frame as it was.
     let millis = start.elapsed().as_secs_f64() * 1e3 / fused.len().max(1) as f64;
+    let mut applied = 0;
     for ((f, x), cost) in fused.iter().zip(costs) {
         let frame = &mut frames[*f];
-        frame.estimate = tracker.estimate_of(x, cost, frame.estimate.evaluations + 1);
         frame.millis += millis;
+        if cost.is_finite() {
+            frame.estimate = tracker.estimate_of(x, cost, frame.estimate.evaluations + 1);
+            applied += 1;
+        } else {
+            frame.estimate.evaluations += 1;
+        }
     }
-    Ok(fused.len())
+    Ok(applied)
 }
 
 /// Runs `params.hypotheses` trackers side by side over `observations` (the probe frames) and
@@ -1126,13 +1133,19 @@ mod tests {
         (sub, obs)
     }
 
+    /// The default tracker with a small initialisation (200 evaluations, one restart).
+    fn quick_params() -> TrackParams {
+        let mut p = TrackParams::default();
+        p.init.budget = 200;
+        p.init.restarts = 1;
+        p
+    }
+
     #[test]
     fn competing_hypotheses_return_every_frame_and_count_all_work() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
         let (sub, obs) = walk_observations(&mut rng, 0..16);
-        let mut p = TrackParams::default();
-        p.init.budget = 200;
-        p.init.restarts = 1;
+        let mut p = quick_params();
         p.passes = 1;
         let single = track_sequence(&sub, &p, &obs, &mut rng, |_| {}).unwrap();
         p.hypotheses = 3;
@@ -1152,9 +1165,7 @@ mod tests {
     fn passes_alternate_keep_the_cheapest_and_count_all_work() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
         let (sub, obs) = walk_observations(&mut rng, 0..24);
-        let mut p = TrackParams::default();
-        p.init.budget = 200;
-        p.init.restarts = 1;
+        let mut p = quick_params();
         p.passes = 3;
         // Unfused, the frames are the kept pass's (fusion: the next test).
         p.fuse_deg = 0.0;
@@ -1201,9 +1212,7 @@ mod tests {
     fn fusion_averages_agreeing_passes_and_counts_its_evaluations() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
         let (sub, obs) = walk_observations(&mut rng, 0..24);
-        let mut p = TrackParams::default();
-        p.init.budget = 200;
-        p.init.restarts = 1;
+        let p = quick_params();
         let run = |fuse_deg: f64| {
             let p = TrackParams {
                 fuse_deg,
