@@ -237,6 +237,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t0 = std::time::Instant::now();
     let mut est = Vec::new();
     let (mut evals, mut reinits, mut flips) = (0, 0, 0);
+    // Summed cost over the frames: with `oracle=1` it says whether the fitness prefers the
+    // truth's basin over the tracked one (a search failure) or not.
+    let mut summed = 0.0;
     let (mut obs_ms, mut track_ms) = (0.0, 0.0);
     for mask in &seq.masks {
         let t = std::time::Instant::now();
@@ -250,6 +253,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let r = tracker.step(&obs, &mut rng)?;
         track_ms += r.millis;
         evals += r.estimate.evaluations;
+        summed += r.estimate.cost;
         reinits += usize::from(r.reinit);
         flips += usize::from(r.flipped);
         if std::env::var_os("VERBOSE").is_some() {
@@ -314,7 +318,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let rep = evaluate(&skel, &seq.truth_camera, &est)?;
     let (floor, mean) = reference_errors(&sub, &seq.truth);
     println!(
-        "{amc}: {} frames, {:.1} fps, {:.0} evals/frame, reinit {}, flips {}: mu {:.2} raw, {:.2} LR (sigma {:.2}), yaw err {:.1}°, MPJPE {:.0} mm | floor {:.2}, mean pose {:.2}",
+        "{amc}: {} frames, summed cost {summed:.0}, {:.1} fps, {:.0} evals/frame, reinit {}, flips {}: mu {:.2} raw, {:.2} LR (sigma {:.2}), yaw err {:.1}°, MPJPE {:.0} mm | floor {:.2}, mean pose {:.2}",
         rep.frames,
         rep.frames as f64 / secs,
         evals as f64 / rep.frames as f64,
