@@ -94,6 +94,28 @@ fn estimate_track_and_eval_work_end_to_end() {
         track(d, "frames", out, &args).success();
     }
     assert!(evals("h3") > evals("h1") + 2.0 * 600.0 / 10.0);
+    // The turned start (on by default) tracks a second hypothesis over the probe frames;
+    // off, it costs nothing and is recorded as not taken.
+    let args = [
+        "--init-budget",
+        "600",
+        "--no-overlays",
+        "--probe-frames",
+        "3",
+        "--turned-start",
+        "off",
+    ];
+    track(d, "frames", "to", &args).success();
+    assert!(evals("to") < evals("h1"));
+    let summary = |out: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join(out).join("summary.json")).unwrap())
+            .unwrap()
+    };
+    assert_eq!(summary("to")["turned_start"], false);
+    assert!(summary("h1")["turned_start"].is_boolean());
+    track(d, "frames", "bad", &["--turned-start", "sideways"])
+        .code(2)
+        .stderr(predicate::str::contains("--turned-start"));
     // Two passes by default (forward, then backward), one on request; the kept pass is
     // recorded and every pass's work counted.
     let args = ["--init-budget", "600", "--no-overlays", "--passes", "1"];

@@ -758,7 +758,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     );
     outln!(
         md,
-        "| group | sequence | view | frames | μ_seq L/R (°) | μ_seq raw (°) | σ_seq (°) | MPJPE (mm) | frames/s | evals/frame | reinit | flips | floor (°) | mean pose (°) |{}",
+        "| group | sequence | view | frames | μ_seq L/R (°) | μ_seq raw (°) | σ_seq (°) | MPJPE (mm) | frames/s | evals/frame | reinit | flips | turned | floor (°) | mean pose (°) |{}",
         if a.adapt {
             " δ RMS (°) | δ error (°) | true δ RMS (°) | fit cost before → after |"
         } else {
@@ -767,7 +767,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     );
     outln!(
         md,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|{}",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|{}",
         if a.adapt { "---|---|---|---|" } else { "" }
     );
     let mut rows = Vec::new();
@@ -793,7 +793,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 })
                 .collect::<Result<_>>()?;
             let (floor, mean_pose) = reference_errors(model, &seq.truth);
-            let mut per: Vec<[f64; 8]> = Vec::new();
+            let mut per: Vec<[f64; 9]> = Vec::new();
             let mut adaptations: Vec<haga::track::Adaptation> = Vec::new();
             // Per seed: δ RMS, δ error, true δ RMS, fit cost before, after.
             let mut offsets: Vec<[f64; 5]> = Vec::new();
@@ -859,6 +859,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                     evals,
                     reinit as f64,
                     flips as f64,
+                    f64::from(u8::from(tracked.turned)),
                 ]);
                 eprintln!(
                     "{stem} view {yaw}° seed {seed}: μ_seq {:.2}° L/R, {:.2}° raw, {fps:.1} frames/s",
@@ -883,7 +884,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             };
             outln!(
                 md,
-                "| {group} | {stem} ({kind}) | {yaw}° | {} | {} | {} | {:.2} | {:.0} | {:.1} | {:.0} | {:.1} | {:.1} | {floor:.2} | {mean_pose:.2} |{adapt_cells}",
+                "| {group} | {stem} ({kind}) | {yaw}° | {} | {} | {} | {:.2} | {:.0} | {:.1} | {:.0} | {:.1} | {:.1} | {}/{} | {floor:.2} | {mean_pose:.2} |{adapt_cells}",
                 obs.len(),
                 pm(&col(0), 2),
                 pm(&col(1), 2),
@@ -892,7 +893,9 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 mean(4),
                 mean(5),
                 mean(6),
-                mean(7)
+                mean(7),
+                col(8).iter().sum::<f64>(),
+                per.len()
             );
             rows.push(json!({
                 "group": group, "sequence": stem, "motion": kind, "view_deg": yaw,
@@ -900,6 +903,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 "mu_seq_lr_deg": mean_std(&col(0)), "mu_seq_deg": mean_std(&col(1)),
                 "sigma_seq_lr_deg": mean(2), "mpjpe_mm": mean(3), "frames_per_second": mean(4),
                 "evaluations_per_frame": mean(5), "reinitialisations": mean(6), "flips": mean(7),
+                "turned_starts": col(8).iter().sum::<f64>(),
                 "floor_deg": floor, "mean_pose_deg": mean_pose,
                 "per_seed": per.iter().map(|r| r.to_vec()).collect::<Vec<_>>(),
                 "adaptation": (a.adapt).then(|| json!({
@@ -920,6 +924,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": eff.temporal_prior,
             "passes": passes, "fuse_deg": fuse, "camera_distance": a.camera.camera_distance,
+            "turned_start": eff.turned_start && !a.adapt,
             "smoothing_sigma_frames": sigma, "init_budget": eff.init.budget,
             "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,

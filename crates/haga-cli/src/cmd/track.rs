@@ -55,7 +55,7 @@ pub struct Args {
     /// summed cost over the first `--probe-frames` frames goes on (1: a single tracker).
     #[arg(long, default_value_t = 1)]
     hypotheses: usize,
-    /// Frames over which the `--hypotheses` compete.
+    /// Frames over which the `--hypotheses` (and the turned start, `--turned-start`) compete.
     #[arg(long, default_value_t = 10)]
     probe_frames: usize,
     /// Offline smoothing: Gaussian σ in frames over the tracked headings and coordinates,
@@ -141,6 +141,11 @@ pub struct SearchArgs {
     /// their states (0: the kept pass alone; default 5).
     #[arg(long, value_name = "DEG")]
     pub fuse_deg: Option<f64>,
+    /// The first frame's estimate competes over the probe frames with the same pose turned
+    /// by 180° about the vertical, which a silhouette hardly tells apart but the motion does
+    /// (default on, `--paper` off).
+    #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
+    pub turned_start: Option<bool>,
 }
 
 /// Tracker parameters from the defaults, `--paper` and explicit overrides.
@@ -158,6 +163,7 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p.temporal_prior = search.temporal_prior.unwrap_or(p.temporal_prior);
     p.passes = search.passes.unwrap_or(p.passes);
     p.fuse_deg = search.fuse_deg.unwrap_or(p.fuse_deg);
+    p.turned_start = search.turned_start.unwrap_or(p.turned_start);
     p
 }
 
@@ -194,6 +200,9 @@ pub struct Tracked {
     pub chosen: usize,
     /// Frames fused with agreeing passes ([`haga::track::MultiPass::fused`]).
     pub fused: usize,
+    /// Whether the first frame's estimate turned by 180° won the probe
+    /// ([`haga::track::Probe::turned`]).
+    pub turned: bool,
     /// Wall-clock seconds of the tracking (observations included).
     pub seconds: f64,
 }
@@ -245,8 +254,11 @@ pub fn track_observations(
     let first = (0..probe)
         .map(&mut next_observation)
         .collect::<Result<Vec<_>>>()?;
-    let (mut tracker, probed) =
-        probe_hypotheses(model, &params, &first, &mut rng).context("tracking the first frames")?;
+    let haga::track::Probe {
+        mut tracker,
+        frames: probed,
+        turned,
+    } = probe_hypotheses(model, &params, &first, &mut rng).context("tracking the first frames")?;
     for (k, (obs, r)) in first.into_iter().zip(probed).enumerate() {
         each(k, &obs)?;
         keep(obs);
@@ -280,6 +292,7 @@ pub fn track_observations(
         passes: multi.passes,
         chosen: multi.chosen,
         fused: multi.fused,
+        turned,
         seconds: start.elapsed().as_secs_f64(),
     })
 }
@@ -318,6 +331,7 @@ pub fn track_adapted_observations(
         frames: r.frames,
         chosen: 0,
         fused: 0,
+        turned: false,
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok((tracked, r.adaptation, r.subspace))
@@ -387,6 +401,7 @@ pub fn write_track_outputs(
         })).collect::<Vec<_>>(),
         "chosen_pass": tracked.chosen,
         "fused_frames": tracked.fused,
+        "turned_start": tracked.turned,
     });
     if let (Some(s), Some(e)) = (summary.as_object_mut(), extra.as_object()) {
         for (k, v) in e {
@@ -594,6 +609,13 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             tracked.chosen,
             tracked.fused,
             tracked.frames.len()
+        );
+    }
+    if tracked.turned {
+        outln!(
+            text,
+            "the first frame's estimate turned by 180° tracked the first {} frames better, and went on (turned_start in summary.json)",
+            params.probe_len(tracked.frames.len())
         );
     }
     outln!(

@@ -40,6 +40,14 @@
 //! * **Lost track**: a cost above `reinit_factor ×` the median of the last `reinit_window`
 //!   frames re-runs HAGA on that frame; the HAGA pose (or its depth twin, whichever is closer
 //!   to the previous pose) replaces the tracked one when its cost is lower.
+//! * **Turned start** (`turned_start`, default on; [`probe_hypotheses`]): a silhouette
+//!   hardly tells a pose from the same pose turned by 180° about the vertical (HAGA's first
+//!   frame lands there on some seeds at 45°), but the motion does: tracked on, the turned
+//!   hypothesis of a forward walk walks backwards against the training motion's prediction
+//!   and its cost rises within a few frames. So the first frame's estimate and the same pose
+//!   turned by 180° are both tracked over `probe_frames` frames and the one with the lower
+//!   summed cost is kept. The turned hypothesis draws on its own random stream (seeded from
+//!   the first frame's cost), so where it loses the track is bit-identical to one without it.
 //! * **Left–right flips**: each frame the depth twin of the estimate ([`Twins`]) is scored
 //!   too and taken only when its cost is lower by more than `flip_margin` (relative), so
 //!   temporal consistency wins ties; flips are counted.
@@ -70,7 +78,7 @@ use crate::optim::OptimError;
 use crate::optim::pose::{PoseSpace, root_of_heading};
 use crate::shape::Observation;
 use crate::subspace::MotionSubspace;
-use rand::{Rng, RngExt};
+use rand::{Rng, RngExt, SeedableRng};
 use rayon::prelude::*;
 
 /// Parameters of the [`Tracker`].
@@ -123,6 +131,10 @@ pub struct TrackParams {
     pub hypotheses: usize,
     /// Frames over which the hypotheses compete.
     pub probe_frames: usize,
+    /// Whether each hypothesis also competes against its first-frame estimate turned by
+    /// 180° about the vertical, over the `probe_frames` (beyond the paper; see the module
+    /// documentation).
+    pub turned_start: bool,
     /// Tracking passes over the sequence (beyond the paper; 1 is the paper's single forward
     /// pass). Pass `k ≥ 1` runs in the opposite direction of pass `k − 1`, started from that
     /// pass's last estimate; the pass with the lowest summed cost is kept ([`track_passes`]).
@@ -161,6 +173,7 @@ impl Default for TrackParams {
             temporal_prior: 0.5,
             hypotheses: 1,
             probe_frames: 10,
+            turned_start: true,
             passes: 2,
             fuse_deg: 5.0,
         }
@@ -190,15 +203,17 @@ impl TrackParams {
             temporal_prior: 0.0,
             passes: 1,
             fuse_deg: 0.0,
+            turned_start: false,
             reinit_factor: f64::INFINITY,
             flip_margin: f64::INFINITY,
             ..Self::default()
         }
     }
 
-    /// Frames of a sequence of `n` over which hypotheses compete (0 with one hypothesis).
+    /// Frames of a sequence of `n` over which hypotheses compete (0 with one hypothesis and
+    /// no turned start).
     pub fn probe_len(&self, n: usize) -> usize {
-        if self.hypotheses > 1 {
+        if self.hypotheses > 1 || self.turned_start {
             self.probe_frames.min(n)
         } else {
             0
@@ -325,13 +340,17 @@ pub struct MultiPass {
     /// Frames whose state is the mean of the kept pass and the passes that agree with it
     /// there ([`TrackParams::fuse_deg`]).
     pub fused: usize,
+    /// Whether pass 0 went on from the first-frame estimate turned by 180°
+    /// ([`TrackParams::turned_start`]; [`further_passes`] leaves it false).
+    pub turned: bool,
 }
 
 /// Tracks a whole sequence in `params.passes` passes (beyond the paper).
 ///
 /// Pass 0 runs forward from a HAGA initialisation (with `params.hypotheses > 1`, that many
 /// trackers run side by side over the first `params.probe_frames` frames and the one with
-/// the lowest summed cost goes on: [`probe_hypotheses`]). Each further pass runs the other
+/// the lowest summed cost goes on, and with `params.turned_start` each competes with its
+/// first estimate turned by 180°: [`probe_hypotheses`]). Each further pass runs the other
 /// way, started from the previous pass's last estimate: a tracker that has locked on to the
 /// motion by the end of a pass re-tracks the frames where the previous pass had not (its
 /// start, after a poor initialisation, or a stretch where it had drifted). The pass with
@@ -355,13 +374,19 @@ pub fn track_passes<R: Rng + ?Sized>(
 ) -> Result<MultiPass, EstimateError> {
     params.check()?;
     let probe = params.probe_len(observations.len());
-    let (mut tracker, mut first) = probe_hypotheses(subspace, params, &observations[..probe], rng)?;
+    let Probe {
+        mut tracker,
+        frames: mut first,
+        turned,
+    } = probe_hypotheses(subspace, params, &observations[..probe], rng)?;
     (0..probe).for_each(&mut progress);
     for (i, obs) in observations.iter().enumerate().skip(probe) {
         first.push(tracker.step(obs, rng)?);
         progress(i);
     }
-    further_passes(subspace, params, observations, first, rng, progress)
+    let mut multi = further_passes(subspace, params, observations, first, rng, progress)?;
+    multi.turned = turned;
+    Ok(multi)
 }
 
 /// Passes 1 … `params.passes − 1` of [`track_passes`], given pass 0's frames (e.g. tracked
@@ -422,6 +447,7 @@ pub fn further_passes<R: Rng + ?Sized>(
         passes,
         chosen,
         fused,
+        turned: false,
     })
 }
 
@@ -499,14 +525,16 @@ fn fuse_agreeing(
 
 /// Runs `params.hypotheses` trackers side by side over `observations` (the probe frames) and
 /// returns the one with the lowest summed cost, with its results; every hypothesis's
-/// evaluations and time are counted against the frames they were spent on. With no probe
-/// frames it returns a fresh tracker.
+/// evaluations and time are counted against the frames they were spent on. With
+/// `params.turned_start`, each tracker's first-frame estimate turned by 180° about the
+/// vertical competes too (see the module documentation). With no probe frames it returns a
+/// fresh tracker.
 pub fn probe_hypotheses<'a, R: Rng + ?Sized>(
     subspace: &'a MotionSubspace,
     params: &TrackParams,
     observations: &[Observation],
     rng: &mut R,
-) -> Result<(Tracker<'a>, Vec<FrameResult>), EstimateError> {
+) -> Result<Probe<'a>, EstimateError> {
     let k = if observations.is_empty() {
         1
     } else {
@@ -516,19 +544,93 @@ pub fn probe_hypotheses<'a, R: Rng + ?Sized>(
         .map(|_| Tracker::new(subspace, params.clone()))
         .collect::<Result<Vec<_>, _>>()?;
     let mut results: Vec<Vec<FrameResult>> = vec![Vec::new(); k];
-    for obs in observations {
+    let Some(first) = observations.first() else {
+        return Ok(Probe {
+            tracker: trackers.swap_remove(0),
+            frames: Vec::new(),
+            turned: false,
+        });
+    };
+    for (t, r) in trackers.iter_mut().zip(results.iter_mut()) {
+        r.push(t.step(first, rng)?);
+    }
+    probe_started(trackers, results, params.turned_start, observations, rng)
+}
+
+/// The rest of [`probe_hypotheses`] once each tracker has tracked the first of
+/// `observations` (its result alone in its entry of `results`): the turned hypotheses
+/// (with `turned_start`) join, all track the other probe frames, the cheapest is kept.
+fn probe_started<'a, R: Rng + ?Sized>(
+    mut trackers: Vec<Tracker<'a>>,
+    mut results: Vec<Vec<FrameResult>>,
+    turned_start: bool,
+    observations: &[Observation],
+    rng: &mut R,
+) -> Result<Probe<'a>, EstimateError> {
+    let k = trackers.len();
+    let (Some(first), rest) = (observations.first(), observations.get(1..).unwrap_or(&[])) else {
+        return Ok(Probe {
+            tracker: trackers.swap_remove(0),
+            frames: std::mem::take(&mut results[0]),
+            turned: false,
+        });
+    };
+    // The turned hypotheses, each with its own random stream so that the others' draws are
+    // those of a probe without them.
+    let mut turned = Vec::new();
+    if turned_start {
+        for (t, r) in trackers.iter().zip(&results) {
+            let e = &r[0].estimate;
+            let mut own =
+                rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(e.cost.to_bits() ^ TURNED_STREAM);
+            let mut h = t.clone();
+            h.set_state(
+                [e.heading[0] + 180.0, e.heading[1], e.heading[2]],
+                &e.coords,
+            );
+            let mut f = h.step(first, &mut own)?;
+            f.reinit = true;
+            turned.push((h, own, vec![f]));
+        }
+    }
+    for obs in rest {
         for (t, r) in trackers.iter_mut().zip(results.iter_mut()) {
             r.push(t.step(obs, rng)?);
         }
+        for (h, own, r) in &mut turned {
+            r.push(h.step(obs, own)?);
+        }
+    }
+    for (h, _, r) in turned {
+        trackers.push(h);
+        results.push(r);
     }
     let total = |r: &[FrameResult]| r.iter().map(|f| f.estimate.cost).sum::<f64>();
-    let best = (0..k)
+    let best = (0..results.len())
         .min_by(|&a, &b| total(&results[a]).total_cmp(&total(&results[b])))
         .unwrap_or(0);
     let mut out = std::mem::take(&mut results[best]);
     count_work(&mut out, &results);
-    Ok((trackers.swap_remove(best), out))
+    Ok(Probe {
+        tracker: trackers.swap_remove(best),
+        frames: out,
+        turned: best >= k,
+    })
 }
+
+/// What [`probe_hypotheses`] keeps.
+#[derive(Debug, Clone)]
+pub struct Probe<'a> {
+    /// The winning tracker, ready for the frame after the probe frames.
+    pub tracker: Tracker<'a>,
+    /// Its results on the probe frames (with every hypothesis's work counted).
+    pub frames: Vec<FrameResult>,
+    /// Whether the winner started from a first-frame estimate turned by 180°.
+    pub turned: bool,
+}
+
+/// Mixed into the seed of a turned hypothesis's random stream.
+const TURNED_STREAM: u64 = 0x7475_726e_6564;
 
 /// Adds the evaluations and time that the discarded `others` spent on each frame to the kept
 /// `frames` (the kept run itself must have been taken out of `others`), so that evaluations
@@ -1147,6 +1249,8 @@ mod tests {
         let (sub, obs) = walk_observations(&mut rng, 0..16);
         let mut p = quick_params();
         p.passes = 1;
+        // The turned start has its own test (below).
+        p.turned_start = false;
         let single = track_sequence(&sub, &p, &obs, &mut rng, |_| {}).unwrap();
         p.hypotheses = 3;
         p.probe_frames = 2;
@@ -1159,6 +1263,45 @@ mod tests {
             3 * single[0].estimate.evaluations
         );
         assert!(multi.iter().all(|f| f.estimate.cost.is_finite()));
+    }
+
+    #[test]
+    fn a_start_turned_away_from_the_truth_loses_to_its_turned_twin() {
+        // Start at the true first pose turned by 180° about the vertical: the turned
+        // hypothesis is then the truth, walks with the training motion and must win.
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let (s, m, sub) = crate::test_support::walking_07_01(&mut rng);
+        let seq = crate::synthetic::render_sequence(
+            &s,
+            &m,
+            &crate::synthetic::SequenceParams {
+                frames: Some(0..32),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let obs: Vec<Observation> = seq
+            .masks
+            .iter()
+            .map(|k| Observation::from_mask(k, &crate::shape::ObserveParams::default()).unwrap())
+            .collect();
+        let truth = &seq.truth_camera[0];
+        let h = crate::optim::pose::heading_of_root(truth.root_rotation);
+        let mut t = Tracker::new(&sub, quick_params()).unwrap();
+        t.set_state([h[0] + 180.0, h[1], h[2]], &sub.project(&truth.joints));
+        let first = t.step(&obs[0], &mut rng).unwrap();
+        let own = first.estimate.evaluations;
+        let probe = probe_started(vec![t], vec![vec![first]], true, &obs, &mut rng).unwrap();
+        assert!(probe.turned);
+        assert_eq!(probe.frames.len(), obs.len());
+        let yaw_error = wrap_deg(probe.frames[0].estimate.heading[0] - h[0]).abs();
+        assert!(
+            yaw_error < 20.0,
+            "kept first yaw {yaw_error:.1}° from the truth"
+        );
+        // The first frame counts both hypotheses' work; the kept one starts a segment.
+        assert!(probe.frames[0].estimate.evaluations > own);
+        assert!(probe.frames[0].reinit);
     }
 
     #[test]
