@@ -331,7 +331,7 @@ pub fn track_adapted_observations(
         frames: r.frames,
         chosen: 0,
         fused: 0,
-        turned: false,
+        turned: r.turned,
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok((tracked, r.adaptation, r.subspace))

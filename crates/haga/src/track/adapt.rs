@@ -35,7 +35,7 @@
 //! each fit's to the window's last frame, so frames per second and evaluations per frame stay
 //! honest. Every random number comes from the caller's generator.
 
-use super::{FrameResult, TrackParams, Tracker, track_sequence};
+use super::{FrameResult, TrackParams, Tracker, track_passes};
 use crate::estimate::EstimateError;
 use crate::fitness::{Fitness, FitnessBuffers, FitnessParams};
 use crate::optim::{CmaEs, CmaEsParams, CostFunction, NoObserver, OptimError, Optimizer, Problem};
@@ -203,6 +203,9 @@ pub struct AdaptedTrack {
     pub adaptation: Adaptation,
     /// The adapted model (`c + δ`); the results' coordinates refer to it.
     pub subspace: MotionSubspace,
+    /// Whether the first pass went on from the first estimate turned by 180°
+    /// ([`TrackParams::turned_start`]).
+    pub turned: bool,
 }
 
 /// A frame the offset is fitted to: its observation and its tracked global rotation and
@@ -425,7 +428,9 @@ pub fn track_adapted<R: Rng + ?Sized>(
         passes: 1,
         ..track.clone()
     };
-    let mut frames = track_sequence(&model, &single, &observations[..last], rng, &mut tick)?;
+    let first = track_passes(&model, &single, &observations[..last], rng, &mut tick)?;
+    let turned = first.turned;
+    let mut frames = first.frames;
     for pass in 0..adapt.passes {
         let start = std::time::Instant::now();
         let picked = spread(frames.len(), adapt.frames);
@@ -488,6 +493,7 @@ pub fn track_adapted<R: Rng + ?Sized>(
             steps,
         },
         subspace: model,
+        turned,
     })
 }
 
