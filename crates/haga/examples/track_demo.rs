@@ -241,6 +241,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // truth's basin over the tracked one (a search failure) or not.
     let mut summed = 0.0;
     let (mut obs_ms, mut track_ms) = (0.0, 0.0);
+    let mirror = haga::mocap::Mirror::new(&skel)?;
     for mask in &seq.masks {
         let t = std::time::Instant::now();
         let obs = Observation::from_mask(mask, &ObserveParams::default())?;
@@ -267,7 +268,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let tw = haga::estimate::Twins::new(&sub.skeleton)?.twin_pose(t);
             let twc = fit.cost_joints(tw.root_rotation, &tw.joints, &mut buf)?;
             print!("truth cost {tc:6.2} (full {tf:6.2} twin {twc:6.2}) ");
-            let (yaw, rest) = against_truth(&r.estimate, t, &haga::mocap::Mirror::new(&skel)?);
+            let (yaw, rest) = against_truth(&r.estimate, t, &mirror);
             let yaw = yaw.replacen('(', "(true ", 1);
             println!(
                 "{k:3} cost {:6.2} evals {:4} yaw {yaw} {rest} reinit {} flip {}",

@@ -867,6 +867,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 );
             }
             let col = |j: usize| per.iter().map(|r| r[j]).collect::<Vec<f64>>();
+            let turned_starts = col(8).iter().sum::<f64>();
             let mean = |j: usize| mean_std(&col(j)).0;
             let ocol = |j: usize| offsets.iter().map(|r| r[j]).collect::<Vec<f64>>();
             let omean = |j: usize| mean_std(&ocol(j)).0;
@@ -894,7 +895,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 mean(5),
                 mean(6),
                 mean(7),
-                col(8).iter().sum::<f64>(),
+                turned_starts,
                 per.len()
             );
             rows.push(json!({
@@ -903,7 +904,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 "mu_seq_lr_deg": mean_std(&col(0)), "mu_seq_deg": mean_std(&col(1)),
                 "sigma_seq_lr_deg": mean(2), "mpjpe_mm": mean(3), "frames_per_second": mean(4),
                 "evaluations_per_frame": mean(5), "reinitialisations": mean(6), "flips": mean(7),
-                "turned_starts": col(8).iter().sum::<f64>(),
+                "turned_starts": turned_starts,
                 "floor_deg": floor, "mean_pose_deg": mean_pose,
                 "per_seed": per.iter().map(|r| r.to_vec()).collect::<Vec<_>>(),
                 "adaptation": (a.adapt).then(|| json!({

@@ -568,7 +568,7 @@ fn probe_started<'a, R: Rng + ?Sized>(
     rng: &mut R,
 ) -> Result<Probe<'a>, EstimateError> {
     let k = trackers.len();
-    let (Some(first), rest) = (observations.first(), observations.get(1..).unwrap_or(&[])) else {
+    let Some((first, rest)) = observations.split_first() else {
         return Ok(Probe {
             tracker: trackers.swap_remove(0),
             frames: std::mem::take(&mut results[0]),
@@ -1221,6 +1221,15 @@ mod tests {
         rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
         frames: std::ops::Range<usize>,
     ) -> (MotionSubspace, Vec<Observation>) {
+        let (sub, obs, _) = walk_sequence(rng, frames);
+        (sub, obs)
+    }
+
+    /// [`walk_observations`] with the rendered sequence (for its truth).
+    fn walk_sequence(
+        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+        frames: std::ops::Range<usize>,
+    ) -> (MotionSubspace, Vec<Observation>, crate::synthetic::Sequence) {
         let (s, m, sub) = crate::test_support::walking_07_01(rng);
         let params = crate::synthetic::SequenceParams {
             frames: Some(frames),
@@ -1232,7 +1241,7 @@ mod tests {
             .iter()
             .map(|k| Observation::from_mask(k, &crate::shape::ObserveParams::default()).unwrap())
             .collect();
-        (sub, obs)
+        (sub, obs, seq)
     }
 
     /// The default tracker with a small initialisation (200 evaluations, one restart).
@@ -1270,21 +1279,7 @@ mod tests {
         // Start at the true first pose turned by 180° about the vertical: the turned
         // hypothesis is then the truth, walks with the training motion and must win.
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
-        let (s, m, sub) = crate::test_support::walking_07_01(&mut rng);
-        let seq = crate::synthetic::render_sequence(
-            &s,
-            &m,
-            &crate::synthetic::SequenceParams {
-                frames: Some(0..32),
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        let obs: Vec<Observation> = seq
-            .masks
-            .iter()
-            .map(|k| Observation::from_mask(k, &crate::shape::ObserveParams::default()).unwrap())
-            .collect();
+        let (sub, obs, seq) = walk_sequence(&mut rng, 0..32);
         let truth = &seq.truth_camera[0];
         let h = crate::optim::pose::heading_of_root(truth.root_rotation);
         let mut t = Tracker::new(&sub, quick_params()).unwrap();
