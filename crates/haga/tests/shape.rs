@@ -77,7 +77,7 @@ fn fast_chi2_and_pruned_cost_equal_the_plain_formula() {
 
 proptest! {
     /// The pruned Eq. (3) equals the brute-force row minima for any set sizes (including the
-    /// tiny ones where the first-tried window covers every candidate) and any shapes.
+    /// tiny ones, whose single group of 8 candidates is partly empty) and any shapes.
     #[test]
     fn pruned_cost_equals_brute_force(
         q in proptest::collection::vec((0.0f64..100.0, 0.0f64..100.0), 2..60),

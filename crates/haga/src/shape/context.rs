@@ -20,7 +20,10 @@
 //!   borders). It is branch-free and single precision: a pair's bin code is computed for a
 //!   whole row of pairs at a time (coordinates as plain arrays), pairs beyond the outer edge
 //!   are counted in the first padding float, which is cleared at the end, and the counts are
-//!   scattered in a second loop. Other bin counts use atan2 in double precision.
+//!   scattered in a second loop. A point's own counts go to four interleaved copies of its
+//!   histogram, summed at the end: neighbouring boundary points mostly fall in the same bin,
+//!   and incrementing one memory cell over and over waits on each store (41.6 → 26.5 µs for
+//!   100 points on `haga bench fitness`). Other bin counts use atan2 in double precision.
 
 use super::ShapeError;
 
@@ -57,6 +60,8 @@ pub struct Descriptors {
     pub stride: usize,
     /// Bins actually used (`angular × radial`).
     pub bins: usize,
+    /// Angular bins per radial ring (bins `r × angular … (r + 1) × angular − 1` are ring `r`).
+    pub angular: usize,
     /// Row-major histograms.
     pub data: Vec<f32>,
     /// The mean pair distance the set was normalised by.
@@ -77,6 +82,11 @@ pub struct Descriptors {
     pub sector_groups: Vec<f32>,
     /// Sectors in use (`min(angular, 16)`).
     pub sector_bins: usize,
+    /// The histograms again, in groups of 8 and bin-major: group `g` is `bins × 8` floats,
+    /// bin `b` of histogram `8g + k` at `g × 8 × bins + 8b + k` (the last group padded with
+    /// zeros), so one instruction scores a query bin against 8 candidates (see
+    /// [`super::cost`]).
+    pub groups: Vec<f32>,
 }
 
 /// Floats per row of [`Descriptors::sectors`].
@@ -97,6 +107,12 @@ impl Descriptors {
     pub fn sector_group(&self, g: usize) -> &[f32] {
         let size = 8 * self.sector_bins;
         &self.sector_groups[g * size..(g + 1) * size]
+    }
+
+    /// Group `g` of [`Descriptors::groups`]: `bins` runs of 8 floats.
+    pub fn group(&self, g: usize) -> &[f32] {
+        let size = 8 * self.bins;
+        &self.groups[g * size..(g + 1) * size]
     }
 
     /// Angular-sector sums of histogram `i` (16 floats; bins of sectors beyond 16 are folded
@@ -184,6 +200,7 @@ impl ShapeContextParams {
         out.len = n;
         out.stride = stride;
         out.bins = bins;
+        out.angular = self.angular;
         out.data.clear();
         out.data.resize(n * stride, 0.0);
         // Coordinates as two plain arrays (structure of arrays, so the pair loops vectorise).
@@ -261,11 +278,18 @@ impl ShapeContextParams {
                     (outer2 / unit) as f32,
                     row,
                 );
-                let row_i = i * stride;
+                // Neighbouring boundary points mostly fall in the same bin of point i, so
+                // its own counts go to four interleaved copies (no chain of increments of
+                // one memory cell), summed into the row afterwards.
+                let mut own = [[0f32; 64]; 4];
                 for (j, &code) in (i + 1..n).zip(row.iter()) {
-                    let code = code as usize;
-                    data[row_i + code] += 1.0;
+                    let code = code as usize & 63;
+                    own[j & 3][code] += 1.0;
                     data[j * stride + usize::from(OPPOSITE_PAPER[code])] += 1.0;
+                }
+                let row_i = &mut data[i * stride..i * stride + 64];
+                for (k, v) in row_i.iter_mut().enumerate() {
+                    *v += (own[0][k] + own[1][k]) + (own[2][k] + own[3][k]);
                 }
             }
             // The discard bin.
@@ -302,6 +326,8 @@ impl ShapeContextParams {
         out.sectors.resize(n * SECTOR_STRIDE, 0.0);
         out.sector_groups.clear();
         out.sector_groups.resize(n.div_ceil(8) * 8 * sb, 0.0);
+        out.groups.clear();
+        out.groups.resize(n.div_ceil(8) * 8 * bins, 0.0);
         for i in 0..n {
             let row = &mut out.data[i * stride..(i + 1) * stride];
             // Integer counts: any summation order is exact.
@@ -325,6 +351,10 @@ impl ShapeContextParams {
             }
             for (b, &v) in sec[..sb].iter().enumerate() {
                 out.sector_groups[(i / 8) * 8 * sb + 8 * b + i % 8] = v;
+            }
+            let lanes = &mut out.groups[(i / 8) * 8 * bins..(i / 8 + 1) * 8 * bins];
+            for (lane, &v) in lanes.iter_mut().skip(i % 8).step_by(8).zip(&row[..bins]) {
+                *lane = v;
             }
         }
         Ok(())
@@ -411,6 +441,28 @@ pub(crate) mod tests {
                 [200.0 + r * t.cos(), 150.0 + 1.6 * r * t.sin()]
             })
             .collect()
+    }
+
+    #[test]
+    fn grouped_histograms_are_the_rows_transposed_in_eights() {
+        let p = ShapeContextParams::default();
+        let mut d = Descriptors::default();
+        // 37 points: the last of 5 groups holds 5 histograms and 3 empty lanes.
+        p.compute(&wobbly(37, 0.4), &mut d).unwrap();
+        assert_eq!(d.groups.len(), 5 * 8 * d.bins);
+        for g in 0..5 {
+            let block = d.group(g);
+            for k in 0..8 {
+                for b in 0..d.bins {
+                    let want = if 8 * g + k < d.len {
+                        d.row(8 * g + k)[b]
+                    } else {
+                        0.0
+                    };
+                    assert_eq!(block[8 * b + k].to_bits(), want.to_bits(), "{g} {k} {b}");
+                }
+            }
+        }
     }
 
     #[test]

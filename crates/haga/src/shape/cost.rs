@@ -4,22 +4,27 @@
 //! The paper's cost, Eq. (3), sums over the query (image) points the smallest χ² to any
 //! candidate (model) point; the fitness is Eq. (4), `C·exp(−cost)`.
 //!
-//! Speed: rows are padded to a multiple of 8 floats and summed with 8 independent
-//! accumulators, branch-free (`d² / (s + ε)`, exact for empty bins where d = s = 0). Because
-//! Eq. (3) needs only each query row's minimum, most candidates are ruled out by lower
-//! bounds instead of being scored:
-//! * each row first scores the successor of the previous row's best candidate and its two
-//!   neighbours (neighbouring boundary points match neighbouring model points), which makes
-//!   the row's best small early;
-//! * then, for all candidates (vectorised across groups of 8 candidates, each group's
-//!   angular-sector sums one contiguous block, its accumulators kept in registers over the
-//!   sectors), the L1 distance of the 12 sector sums, division-free: it is at most the full
-//!   L1, and a group whose 8 values all prove `χ² ≥ L1²/4 ≥ best` is skipped whole (56 % of
-//!   the groups on `haga bench fitness`'s pairs);
-//! * then, for the groups left, the χ² of the sector sums: merging bins never increases χ²;
-//! * then the full L1 distance, since `χ² ≥ L1² / 4` (Cauchy–Schwarz, for histograms
-//!   summing to at most 1);
-//! * and only then χ², which stops early once a partial sum reaches the row's best.
+//! Speed. Because Eq. (3) needs only each query row's minimum, most candidates are ruled
+//! out by lower bounds instead of being scored, and those that are scored are scored 8 at a
+//! time: [`Descriptors::groups`] holds the candidates' histograms in groups of 8, bin-major,
+//! so one vector instruction compares a query bin with the same bin of 8 candidates
+//! (`d² / (s + ε)`, exact for empty bins where d = s = 0), with no horizontal sums and no
+//! per-candidate branches. For each query row:
+//! * the group holding the previous row's best candidate is scored first (neighbouring
+//!   boundary points match neighbouring model points), which makes the row's best small
+//!   early;
+//! * every other group first meets a division-free filter: the L1 distance of the 12
+//!   angular-sector sums (vectorised across the group, one contiguous block) is at most the
+//!   full L1, and `χ² ≥ L1²/4` (Cauchy–Schwarz, for histograms summing to at most 1), so a
+//!   group whose 8 values all reach `2√best` is skipped whole;
+//! * a group that passes is scored ring by ring from the outermost (which holds most of the
+//!   mass), and dropped as soon as all 8 partial sums reach the row's best.
+//!
+//! On `haga bench fitness`'s pairs a row scores about 5.5 of the 13 groups, 3.3 rings each.
+//! This replaced a per-candidate cascade (sector χ², full L1, then χ² with its own early
+//! exit), which did fewer divisions but spent its time on branches and horizontal sums:
+//! 93.5 → 48.9 µs per 100 × 100 cost. Scoring only the query's non-empty bins (about 21 of
+//! 60; the empty ones add the candidate's value) was measured slower still (54 µs).
 //!
 //! All bounds are exact, so the cost equals the plain Eq. (3) (up to float rounding).
 //!
@@ -55,44 +60,6 @@ pub fn chi2_fast(g: &[f32], h: &[f32]) -> f32 {
         }
     }
     0.5 * acc.iter().sum::<f32>()
-}
-
-/// χ² over padded rows, or any value ≥ `limit` as soon as a partial sum proves the result is
-/// at least `limit` (partial sums of non-negative terms are lower bounds). Chunks are taken
-/// from the end: the outer radial rings hold most of the mass and settle the question first.
-#[inline(always)]
-pub fn chi2_bounded(g: &[f32], h: &[f32], limit: f32) -> f32 {
-    let twice = 2.0 * limit;
-    let mut total = 0f32;
-    let mut acc = [0f32; 8];
-    for (n, (a, b)) in g.rchunks_exact(8).zip(h.rchunks_exact(8)).enumerate() {
-        for k in 0..8 {
-            let d = a[k] - b[k];
-            acc[k] += d * d / (a[k] + b[k] + 1e-30);
-        }
-        if n % 2 == 1 {
-            total = acc.iter().sum();
-            if total >= twice {
-                return 0.5 * total;
-            }
-        }
-    }
-    if g.len() / 8 % 2 == 1 || total == 0.0 {
-        total = acc.iter().sum();
-    }
-    0.5 * total
-}
-
-/// L1 distance over padded rows, 8 accumulators.
-#[inline(always)]
-fn l1(g: &[f32], h: &[f32]) -> f32 {
-    let mut acc = [0f32; 8];
-    for (a, b) in g.chunks_exact(8).zip(h.chunks_exact(8)) {
-        for k in 0..8 {
-            acc[k] += (a[k] - b[k]).abs();
-        }
-    }
-    acc.iter().sum()
 }
 
 /// Which matching cost to use.
@@ -172,74 +139,88 @@ pub fn paper_cost_within(query: &Descriptors, candidate: &Descriptors, limit: f6
 /// [`pulp::Arch::dispatch`] makes (see [`crate::shape`] on vector instructions).
 #[inline(always)]
 fn paper_cost_within_impl(query: &Descriptors, candidate: &Descriptors, limit: f64) -> f64 {
-    debug_assert_eq!(query.stride, candidate.stride);
+    debug_assert_eq!(query.bins, candidate.bins);
     let m = candidate.len;
     if m == 0 {
         return f64::INFINITY;
     }
-    let sb = candidate.sector_bins;
-    // Candidates tried first for each row: the successor of the previous row's best and its
-    // two neighbours (boundary points advance together along both contours).
-    let window = [m - 1, 0, 1];
+    let groups = candidate.sector_group_count();
+    let (bins, sb) = (candidate.bins, candidate.sector_bins);
+    let ring = candidate.angular.max(1);
     let mut total = 0.0f64;
+    // The group holding the successor of the previous row's best candidate is scored first
+    // (boundary points advance together along both contours), which makes the row's best
+    // small early.
     let mut start = 0usize;
     for j in 0..query.len {
-        let q = query.row(j);
+        let q = &query.row(j)[..bins];
+        let qs = &query.sector_row(j)[..sb];
         let mut best = f32::INFINITY;
         let mut best_u = start;
-        let tried = window.map(|o| (start + o) % m);
-        for &u in tried.iter().take(m.min(3)) {
-            let v = chi2_fast(q, candidate.row(u));
-            if v < best {
-                best = v;
-                best_u = u;
-            }
-        }
         // χ² ≥ L1²/4, so L1 ≥ 2√best proves a candidate cannot beat the best.
-        let mut l1_limit = 2.0 * best.sqrt();
-        let qs = &query.sector_row(j)[..sb];
-        // Groups of 8 candidates, vectorised across the group (one contiguous block of sector
-        // sums each), accumulators in registers across the sectors. A division-free filter
-        // first: χ² ≥ L1²/4 and the L1 of the sector sums is at most the full L1, so a group
-        // whose sector L1s all reach `l1_limit` is skipped whole. Then the χ² of the sector
-        // sums, since merging bins never increases χ².
-        for g in 0..candidate.sector_group_count() {
-            let block = candidate.sector_group(g);
-            let mut l1s = [0f32; 8];
-            for (col, &qv) in block.chunks_exact(8).zip(qs) {
-                for (l, &cv) in l1s.iter_mut().zip(col) {
-                    *l += (qv - cv).abs();
+        let mut l1_limit = f32::INFINITY;
+        for step in 0..groups {
+            let g = (start / 8 + step) % groups;
+            // A division-free filter first: the L1 of the sector sums is at most the full
+            // L1, so a group whose 8 sector L1s all reach `l1_limit` is skipped whole.
+            if step > 0 {
+                let mut l1s = [0f32; 8];
+                for (col, &qv) in candidate.sector_group(g).chunks_exact(8).zip(qs) {
+                    for (l, &cv) in l1s.iter_mut().zip(col) {
+                        *l += (qv - cv).abs();
+                    }
+                }
+                if l1s.iter().all(|&l| l >= l1_limit) {
+                    continue;
                 }
             }
-            if l1s.iter().all(|&l| l >= l1_limit) {
+            let lanes = (m - 8 * g).min(8);
+            // χ² of the 8 candidates at once, ring by ring from the outermost (most of the
+            // mass), two accumulators per lane; lanes past the last candidate start at ∞.
+            let mut acc = [0f32; 8];
+            acc[lanes..].fill(f32::INFINITY);
+            let mut acc2 = [0f32; 8];
+            let twice = 2.0 * best;
+            let block = candidate.group(g);
+            let mut beaten = false;
+            for (qr, cr) in q.rchunks(ring).zip(block.rchunks(8 * ring)) {
+                let mut qp = qr.chunks_exact(2);
+                let mut cp = cr.chunks_exact(16);
+                for (qv, cv) in qp.by_ref().zip(cp.by_ref()) {
+                    let (q0, q1) = (qv[0], qv[1]);
+                    for k in 0..8 {
+                        let d = q0 - cv[k];
+                        acc[k] += d * d / (q0 + cv[k] + 1e-30);
+                        let d = q1 - cv[8 + k];
+                        acc2[k] += d * d / (q1 + cv[8 + k] + 1e-30);
+                    }
+                }
+                if let ([q0], cv) = (qp.remainder(), cp.remainder()) {
+                    for k in 0..8 {
+                        let d = q0 - cv[k];
+                        acc[k] += d * d / (q0 + cv[k] + 1e-30);
+                    }
+                }
+                // Partial sums of non-negative terms: once every lane reaches 2·best, none
+                // of the 8 can beat it.
+                if acc.iter().zip(&acc2).all(|(&a, &b)| a + b >= twice) {
+                    beaten = true;
+                    break;
+                }
+            }
+            if beaten {
                 continue;
             }
-            let mut lower = [0f32; 8];
-            for (col, &qv) in block.chunks_exact(8).zip(qs) {
-                for (l, &cv) in lower.iter_mut().zip(col) {
-                    let d = qv - cv;
-                    *l += d * d / (qv + cv + 1e-30);
-                }
-            }
-            for (k, &bound) in lower.iter().enumerate().take(m - 8 * g) {
-                let u = 8 * g + k;
-                if 0.5 * bound >= best || tried.contains(&u) {
-                    continue;
-                }
-                let c = candidate.row(u);
-                // Then the full L1, then χ² with early exit.
-                if l1(q, c) >= l1_limit {
-                    continue;
-                }
-                let v = chi2_bounded(q, c, best);
+            for (k, (&a, &b)) in acc.iter().zip(&acc2).enumerate().take(lanes) {
+                let v = 0.5 * (a + b);
                 if v < best {
                     best = v;
-                    best_u = u;
-                    l1_limit = 2.0 * best.sqrt();
+                    best_u = 8 * g + k;
                 }
             }
+            l1_limit = 2.0 * best.sqrt();
         }
-        start = (best_u + 1) % m;
+        start = best_u;
         total += f64::from(best);
         if total > limit {
             return total;
