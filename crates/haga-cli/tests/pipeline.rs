@@ -116,6 +116,40 @@ fn estimate_track_and_eval_work_end_to_end() {
     track(d, "frames", "bad", &["--turned-start", "sideways"])
         .code(2)
         .stderr(predicate::str::contains("--turned-start"));
+    // Independent tracks: two by default (the "h1" run), whose kept passes' summed costs are
+    // recorded, the cheaper one written and both tracks' work counted; one on request.
+    let args = [
+        "--init-budget",
+        "600",
+        "--no-overlays",
+        "--hypotheses",
+        "1",
+        "--probe-frames",
+        "3",
+        "--tracks",
+        "1",
+    ];
+    track(d, "frames", "one", &args)
+        .success()
+        .stdout(predicate::str::contains("independent tracks").not());
+    assert_eq!(summary("one")["tracks"], 1);
+    let s = summary("h1");
+    let costs: Vec<f64> = s["track_costs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_f64().unwrap())
+        .collect();
+    assert_eq!((s["tracks"].as_u64(), costs.len()), (Some(2), 2));
+    let chosen = s["chosen_track"].as_u64().unwrap() as usize;
+    assert!(costs[chosen] <= costs[1 - chosen]);
+    assert!(evals("h1") > 1.5 * evals("one"));
+    track(d, "frames", "bad", &["--tracks", "0"])
+        .code(2)
+        .stderr(predicate::str::contains("track"));
+    track(d, "frames", "bad", &["--tracks", "2", "--adapt"])
+        .code(2)
+        .stderr(predicate::str::contains("--tracks"));
     // Two passes by default (forward, then backward), one on request; the kept pass is
     // recorded and every pass's work counted.
     let args = ["--init-budget", "600", "--no-overlays", "--passes", "1"];
@@ -166,7 +200,7 @@ fn estimate_track_and_eval_work_end_to_end() {
         "2",
     ];
     track(d, "frames", "ad", &args).success();
-    assert!(evals("ad") > evals("h1"));
+    assert!(evals("ad") > evals("one"));
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("ad/summary.json")).unwrap()).unwrap();
     let offset = s["adaptation"]["offset_deg"].as_object().unwrap();

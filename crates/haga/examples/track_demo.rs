@@ -108,6 +108,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             "tprior" => tp.temporal_prior = x,
             "passes" => tp.passes = x as usize,
+            "tracks" => tp.tracks = x as usize,
             "fuse" => tp.fuse_deg = x,
             "dist" => tp.init.fitness.outline.distance = x,
             "cells" => tp.init.fitness.outline.cells = x as usize,
@@ -218,12 +219,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|p| format!("{:.0}", p.summed_cost))
             .collect();
         println!(
-            "{amc} ({} hypotheses, {} passes, summed costs {}, kept {}, fused {}, smoothed σ {sigma}): {:.1} fps, {:.0} evals/frame, mu {:.2} raw, {:.2} LR, yaw err {:.1} | floor {floor:.2}, mean pose {mean:.2}",
+            "{amc} ({} hypotheses, {} passes, summed costs {}, kept {}, fused {}, tracks {} kept {}, smoothed σ {sigma}): {:.1} fps, {:.0} evals/frame, mu {:.2} raw, {:.2} LR, yaw err {:.1} | floor {floor:.2}, mean pose {mean:.2}",
             tp.hypotheses,
             tp.passes,
             sums.join("/"),
             multi.chosen,
             multi.fused,
+            multi
+                .track_costs
+                .iter()
+                .map(|c| format!("{c:.0}"))
+                .collect::<Vec<_>>()
+                .join("/"),
+            multi.chosen_track,
             rep.frames as f64 / secs,
             frames.iter().map(|f| f.estimate.evaluations).sum::<usize>() as f64 / rep.frames as f64,
             rep.mu_seq_deg,

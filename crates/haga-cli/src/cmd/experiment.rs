@@ -709,6 +709,9 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     };
     let walk = learn(ctx, walk_trials)?;
     let run = learn(ctx, run_trials)?;
+    if let Some(tracks) = a.search.tracks.filter(|&t| a.adapt && t > 1) {
+        bail!("--tracks {tracks} is not available with --adapt (adaptation runs one track)");
+    }
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let only: Option<Vec<String>> = a.only.as_ref().map(|s| {
         s.split(',')
@@ -718,11 +721,12 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     // The tracker settings in effect (defaults, `--paper` and overrides).
     let eff = track_params(a.paper, 30.0, &a.search);
     let passes = if a.adapt { 1 } else { eff.passes };
+    let tracks = if a.adapt { 1 } else { eff.tracks };
     let fuse = if passes > 1 { eff.fuse_deg } else { 0.0 };
     let mut md = String::new();
     outln!(
         md,
-        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{} ({} pass{}{}, temporal prior {}), smoothed over σ = {} frames; walking model from {} (m = {}), running model from {} (m = {}).{}\n",
+        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{} ({} pass{}{}, temporal prior {}{}), smoothed over σ = {} frames; walking model from {} (m = {}), running model from {} (m = {}).{}\n",
         a.every,
         haga::mocap::CMU_FRAME_RATE / a.every as f64,
         a.noise,
@@ -745,6 +749,11 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             String::new()
         },
         eff.temporal_prior,
+        if tracks > 1 {
+            format!(", best of {tracks} independent tracks by summed cost")
+        } else {
+            String::new()
+        },
         sigma,
         trial_names(walk_trials),
         walk.dim(),
@@ -925,7 +934,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": eff.temporal_prior,
             "passes": passes, "fuse_deg": fuse, "camera_distance": a.camera.camera_distance,
-            "turned_start": eff.turned_start,
+            "turned_start": eff.turned_start, "tracks": tracks,
             "smoothing_sigma_frames": sigma, "init_budget": eff.init.budget,
             "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,

@@ -115,6 +115,11 @@ macro_rules! outln {
     }};
 }
 
+/// `n` and its noun, singular for one: `counted(1, "frame", "frames")` is "1 frame".
+pub fn counted(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 /// Prints a command's result to stdout; a closed pipe (`haga info … | head`) is not an error.
 pub fn print_stdout(text: &str) -> Result<()> {
     use std::io::Write;
@@ -124,5 +129,17 @@ pub fn print_stdout(text: &str) -> Result<()> {
             Err(e).context("writing to standard output")
         }
         _ => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::counted;
+
+    #[test]
+    fn counted_nouns_are_singular_for_one_only() {
+        assert_eq!(counted(1, "frame", "frames"), "1 frame");
+        assert_eq!(counted(0, "flip", "flips"), "0 flips");
+        assert_eq!(counted(2, "flip", "flips"), "2 flips");
     }
 }

@@ -146,6 +146,11 @@ pub struct SearchArgs {
     /// (default on, `--paper` off).
     #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
     pub turned_start: Option<bool>,
+    /// Independent tracks of the whole sequence, each from its own HAGA initialisation with
+    /// all its passes; the one whose kept pass has the lowest summed cost is written (default
+    /// 1; each further track costs as much again; not with `--adapt`).
+    #[arg(long, value_name = "N")]
+    pub tracks: Option<usize>,
 }
 
 /// Tracker parameters from the defaults, `--paper` and explicit overrides.
@@ -164,6 +169,7 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p.passes = search.passes.unwrap_or(p.passes);
     p.fuse_deg = search.fuse_deg.unwrap_or(p.fuse_deg);
     p.turned_start = search.turned_start.unwrap_or(p.turned_start);
+    p.tracks = search.tracks.unwrap_or(p.tracks);
     p
 }
 
@@ -203,6 +209,11 @@ pub struct Tracked {
     /// Whether the first frame's estimate turned by 180° won the probe
     /// ([`haga::track::Probe::turned`]).
     pub turned: bool,
+    /// The summed cost of each independent track's kept pass
+    /// ([`haga::track::MultiPass::track_costs`]).
+    pub track_costs: Vec<f64>,
+    /// Which of them was written.
+    pub chosen_track: usize,
     /// Wall-clock seconds of the tracking (observations included).
     pub seconds: f64,
 }
@@ -239,7 +250,7 @@ pub fn track_observations(
     mut each: impl FnMut(usize, &haga::shape::Observation) -> Result<()>,
 ) -> Result<Tracked> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let passes = params.passes.max(1);
+    let passes = params.passes.max(1) * params.tracks.max(1);
     let bar = crate::progress::bar((count * passes) as u64, "tracking");
     let start = std::time::Instant::now();
     let mut frames = Vec::with_capacity(count);
@@ -283,16 +294,21 @@ pub fn track_observations(
         frames.push(r);
         bar.inc(1);
     }
-    let multi =
+    let mut multi =
         haga::track::further_passes(model, &params, &kept, frames, &mut rng, |_| bar.inc(1))
             .context("tracking the further passes")?;
+    multi.turned = turned;
+    let multi = haga::track::further_tracks(model, &params, &kept, multi, &mut rng, |_| bar.inc(1))
+        .context("tracking the further independent tracks")?;
     bar.finish_and_clear();
     Ok(Tracked {
         frames: multi.frames,
         passes: multi.passes,
         chosen: multi.chosen,
         fused: multi.fused,
-        turned,
+        turned: multi.turned,
+        track_costs: multi.track_costs,
+        chosen_track: multi.chosen_track,
         seconds: start.elapsed().as_secs_f64(),
     })
 }
@@ -332,6 +348,8 @@ pub fn track_adapted_observations(
         chosen: 0,
         fused: 0,
         turned: r.turned,
+        track_costs: Vec::new(),
+        chosen_track: 0,
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok((tracked, r.adaptation, r.subspace))
@@ -402,6 +420,9 @@ pub fn write_track_outputs(
         "chosen_pass": tracked.chosen,
         "fused_frames": tracked.fused,
         "turned_start": tracked.turned,
+        "tracks": tracked.track_costs.len().max(1),
+        "track_costs": tracked.track_costs,
+        "chosen_track": tracked.chosen_track,
     });
     if let (Some(s), Some(e)) = (summary.as_object_mut(), extra.as_object()) {
         for (k, v) in e {
@@ -544,6 +565,9 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         "camera_distance_body_heights": params.init.fitness.outline.distance,
     });
     let (mut tracked, used_model) = if args.adapt {
+        if let Some(tracks) = args.search.tracks.filter(|&t| t > 1) {
+            bail!("--tracks {tracks} is not available with --adapt (adaptation runs one track)");
+        }
         let adapt = adapt_params(args.adapt_passes, args.adapt_window, args.adapt_dofs)?;
         let observations = (0..files.len())
             .map(&mut observe_frame)
@@ -585,12 +609,12 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let mut text = String::new();
     outln!(
         text,
-        "tracked {} frames: {:.1} frames per second, {:.0} evaluations per frame, {} re-initialisations, {} flips",
-        tracked.frames.len(),
+        "tracked {}: {:.1} frames per second, {:.0} evaluations per frame, {}, {}",
+        super::counted(tracked.frames.len(), "frame", "frames"),
         fps_done,
         evals,
-        reinit,
-        flips
+        super::counted(reinit, "re-initialisation", "re-initialisations"),
+        super::counted(flips, "flip", "flips")
     );
     if tracked.passes.len() > 1 {
         let sums: Vec<String> = tracked
@@ -611,11 +635,25 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             tracked.frames.len()
         );
     }
+    if tracked.track_costs.len() > 1 {
+        let costs: Vec<String> = tracked
+            .track_costs
+            .iter()
+            .map(|c| format!("{c:.1}"))
+            .collect();
+        outln!(
+            text,
+            "independent tracks (summed cost of the kept pass): {}; wrote track {} (chosen_track {} in summary.json)",
+            costs.join(", "),
+            tracked.chosen_track + 1,
+            tracked.chosen_track
+        );
+    }
     if tracked.turned {
         outln!(
             text,
-            "the first frame's estimate turned by 180° tracked the first {} frames better, and went on (turned_start in summary.json)",
-            params.probe_len(tracked.frames.len())
+            "the first frame's estimate turned by 180° tracked the first {} better, and went on (turned_start in summary.json)",
+            super::counted(params.probe_len(tracked.frames.len()), "frame", "frames")
         );
     }
     outln!(

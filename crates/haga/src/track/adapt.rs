@@ -423,9 +423,10 @@ pub fn track_adapted<R: Rng + ?Sized>(
     let mut steps = Vec::new();
     let mut model = subspace.clone();
     let last = if adapt.passes == 0 { n } else { window };
-    // Single passes: the alternation re-tracks the sequence itself.
+    // Single passes and one track: the alternation re-tracks the sequence itself.
     let single = TrackParams {
         passes: 1,
+        tracks: 1,
         ..track.clone()
     };
     let first = track_passes(&model, &single, &observations[..last], rng, &mut tick)?;

@@ -33,7 +33,13 @@
 //!   Table 4, with 3 generations per frame instead of 6); on frames where the passes agree
 //!   (`fuse_deg`, default 5° of mean joint-angle difference) their states are averaged
 //!   (3.49° → 3.42°).
-//! * **Posture adaptation** for people the subspace has not seen: [`adapt`].
+//! * **Independent tracks** (`tracks`, default 2; [`further_tracks`]): the whole of the
+//!   above runs again from its own HAGA initialisation, on its own random stream, and the
+//!   track whose kept pass has the lower summed cost is returned. The summed cost over the
+//!   sequence tells a track that started in a poor basin from a good one where no single
+//!   frame can (README, Tracking: 3.54° → 3.29° over 54 runs on trials outside Table 4, at
+//!   twice the evaluations). Track 0 is bit-identical to a single track's.
+//! * **Posture adaptation** for people the subspace has not seen: [`adapt`] (one track).
 //! * **Offline smoothing** of a tracked sequence: [`smooth`].
 //! * **Best of recombinant and candidates**: the recombinant of Eq. (14) is evaluated and
 //!   kept unless the single best candidate has a lower cost.
@@ -144,6 +150,10 @@ pub struct TrackParams {
     /// of the kept pass's, the frame's state is the mean of those passes' states (0: the
     /// kept pass alone).
     pub fuse_deg: f64,
+    /// Independent tracks of the whole sequence (beyond the paper; [`track_passes`]): each
+    /// from its own HAGA initialisation and random stream, with all its passes; the one whose
+    /// kept pass has the lowest summed cost is returned (1: one track).
+    pub tracks: usize,
 }
 
 impl Default for TrackParams {
@@ -176,6 +186,7 @@ impl Default for TrackParams {
             turned_start: true,
             passes: 2,
             fuse_deg: 5.0,
+            tracks: 2,
         }
     }
 }
@@ -204,6 +215,7 @@ impl TrackParams {
             passes: 1,
             fuse_deg: 0.0,
             turned_start: false,
+            tracks: 1,
             reinit_factor: f64::INFINITY,
             flip_margin: f64::INFINITY,
             ..Self::default()
@@ -248,6 +260,9 @@ impl TrackParams {
         }
         if self.passes == 0 {
             return bad("tracking needs at least one pass");
+        }
+        if self.tracks == 0 {
+            return bad("tracking needs at least one track");
         }
         if self.fuse_deg.is_nan() || self.fuse_deg < 0.0 {
             return bad("the fusion threshold must not be negative");
@@ -343,6 +358,20 @@ pub struct MultiPass {
     /// Whether pass 0 went on from the first-frame estimate turned by 180°
     /// ([`TrackParams::turned_start`]; [`further_passes`] leaves it false).
     pub turned: bool,
+    /// The summed cost of each independent track's kept pass, in the order run
+    /// ([`TrackParams::tracks`]; one entry with a single track).
+    pub track_costs: Vec<f64>,
+    /// Index of the returned track in `track_costs`.
+    pub chosen_track: usize,
+}
+
+impl MultiPass {
+    /// The summed cost of the kept pass.
+    pub fn kept_cost(&self) -> f64 {
+        self.passes
+            .get(self.chosen)
+            .map_or(f64::INFINITY, |p| p.summed_cost)
+    }
 }
 
 /// Tracks a whole sequence in `params.passes` passes (beyond the paper).
@@ -363,8 +392,12 @@ pub struct MultiPass {
 /// and a backward pass is bimodal — mostly 0–4° in the same basin, a second mode at 6–11°
 /// where one pass has the other leg forward — and 5° lies in the trough between the modes
 /// (README, Tracking). A fused frame's cost is evaluated afresh (one evaluation, counted);
-/// its flags stay the kept pass's. `progress` is called once per frame of every pass
-/// (`passes × frames` times).
+/// its flags stay the kept pass's.
+///
+/// With `params.tracks > 1` the whole of this runs that many times, each further track on
+/// its own random stream, and the track whose kept pass has the lowest summed cost is
+/// returned ([`further_tracks`]). `progress` is called once per frame of every pass of
+/// every track (`tracks × passes × frames` times).
 pub fn track_passes<R: Rng + ?Sized>(
     subspace: &MotionSubspace,
     params: &TrackParams,
@@ -373,6 +406,18 @@ pub fn track_passes<R: Rng + ?Sized>(
     mut progress: impl FnMut(usize),
 ) -> Result<MultiPass, EstimateError> {
     params.check()?;
+    let first = track_one(subspace, params, observations, rng, &mut progress)?;
+    further_tracks(subspace, params, observations, first, rng, progress)
+}
+
+/// One track of [`track_passes`]: the probe, pass 0 and the further passes.
+fn track_one<R: Rng + ?Sized>(
+    subspace: &MotionSubspace,
+    params: &TrackParams,
+    observations: &[Observation],
+    rng: &mut R,
+    mut progress: &mut dyn FnMut(usize),
+) -> Result<MultiPass, EstimateError> {
     let probe = params.probe_len(observations.len());
     let Probe {
         mut tracker,
@@ -442,13 +487,53 @@ pub fn further_passes<R: Rng + ?Sized>(
     let mut frames = std::mem::take(&mut runs[chosen]);
     let fused = fuse_agreeing(subspace, params, observations, &runs, &mut frames)?;
     count_work(&mut frames, &runs);
+    let kept = passes[chosen].summed_cost;
     Ok(MultiPass {
         frames,
         passes,
         chosen,
         fused,
         turned: false,
+        track_costs: vec![kept],
+        chosen_track: 0,
     })
+}
+
+/// Tracks 1 … `params.tracks − 1` of [`track_passes`], given track 0 (`first`, e.g. tracked
+/// while the observations were still arriving): each runs the whole of [`track_passes`]
+/// with one track, on its own random stream seeded from `rng`; the track whose kept pass
+/// has the lowest summed cost is returned (the earlier one on ties), with every track's
+/// evaluations and time counted on its frames. With one track `first` comes back unchanged
+/// and `rng` is not used. `progress` is called once per frame of every pass of every
+/// further track.
+pub fn further_tracks<R: Rng + ?Sized>(
+    subspace: &MotionSubspace,
+    params: &TrackParams,
+    observations: &[Observation],
+    first: MultiPass,
+    rng: &mut R,
+    mut progress: impl FnMut(usize),
+) -> Result<MultiPass, EstimateError> {
+    params.check()?;
+    let mut best = first;
+    let mut costs = vec![best.kept_cost()];
+    let mut others: Vec<Vec<FrameResult>> = Vec::new();
+    for k in 1..params.tracks {
+        let mut stream = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(
+            rng.next_u64() ^ TRACK_STREAM ^ k as u64,
+        );
+        let run = track_one(subspace, params, observations, &mut stream, &mut progress)?;
+        costs.push(run.kept_cost());
+        if run.kept_cost() < best.kept_cost() {
+            others.push(std::mem::replace(&mut best, run).frames);
+            best.chosen_track = k;
+        } else {
+            others.push(run.frames);
+        }
+    }
+    count_work(&mut best.frames, &others);
+    best.track_costs = costs;
+    Ok(best)
 }
 
 /// Replaces each frame of the kept pass `frames` (already taken out of `runs`) by the mean
@@ -631,6 +716,8 @@ pub struct Probe<'a> {
 
 /// Mixed into the seed of a turned hypothesis's random stream.
 const TURNED_STREAM: u64 = 0x7475_726e_6564;
+/// Mixed into the seeds of the further independent tracks (ASCII "track").
+const TRACK_STREAM: u64 = 0x74_7261_636b;
 
 /// Adds the evaluations and time that the discarded `others` spent on each frame to the kept
 /// `frames` (the kept run itself must have been taken out of `others`), so that evaluations
@@ -1244,11 +1331,13 @@ mod tests {
         (sub, obs, seq)
     }
 
-    /// The default tracker with a small initialisation (200 evaluations, one restart).
+    /// The default tracker with a small initialisation (200 evaluations, one restart) and
+    /// one track (the independent tracks have their own test).
     fn quick_params() -> TrackParams {
         let mut p = TrackParams::default();
         p.init.budget = 200;
         p.init.restarts = 1;
+        p.tracks = 1;
         p
     }
 
@@ -1396,6 +1485,50 @@ mod tests {
     }
 
     #[test]
+    fn independent_tracks_keep_the_cheapest_and_count_all_work() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(4);
+        let (sub, obs) = walk_observations(&mut rng, 0..24);
+        let mut p = quick_params();
+        p.turned_start = false;
+        // One track: the same as before the option existed, and the RNG is left where the
+        // track left it.
+        let (mut r1, mut r2) = (rng.clone(), rng.clone());
+        let one = track_passes(&sub, &p, &obs, &mut r1, |_| {}).unwrap();
+        assert_eq!((one.track_costs.len(), one.chosen_track), (1, 0));
+        assert_eq!(one.track_costs[0], one.kept_cost());
+        p.tracks = 3;
+        let mut calls = 0usize;
+        let three = track_passes(&sub, &p, &obs, &mut r2, |_| calls += 1).unwrap();
+        assert_eq!(calls, 3 * p.passes * obs.len());
+        assert_eq!(three.track_costs.len(), 3);
+        // Track 0 is the single track, bit for bit; the returned one is the cheapest.
+        assert_eq!(three.track_costs[0].to_bits(), one.kept_cost().to_bits());
+        let best = three
+            .track_costs
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(three.kept_cost().to_bits(), best.to_bits());
+        assert_eq!(
+            three.track_costs[three.chosen_track].to_bits(),
+            best.to_bits()
+        );
+        assert_eq!(three.frames.len(), obs.len());
+        // Every track's work is counted: more than any single track's.
+        let evals: usize = three.frames.iter().map(|f| f.estimate.evaluations).sum();
+        let own: usize = three.passes.iter().map(|q| q.evaluations).sum();
+        let single: usize = one.frames.iter().map(|f| f.estimate.evaluations).sum();
+        assert!(
+            evals > own && evals > 2 * single,
+            "{evals} vs {own}, {single}"
+        );
+        // Deterministic.
+        let mut r3 = rng.clone();
+        let again = track_passes(&sub, &p, &obs, &mut r3, |_| {}).unwrap();
+        assert_eq!(again.track_costs, three.track_costs);
+    }
+
+    #[test]
     fn reversed_prediction_steps_the_training_motion_backwards() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
         let (_, _, sub) = crate::test_support::walking_07_01(&mut rng);
@@ -1433,6 +1566,11 @@ mod tests {
         }
         let p = TrackParams {
             passes: 0,
+            ..TrackParams::default()
+        };
+        assert!(p.check().is_err());
+        let p = TrackParams {
+            tracks: 0,
             ..TrackParams::default()
         };
         assert!(p.check().is_err());
