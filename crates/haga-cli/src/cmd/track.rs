@@ -148,7 +148,7 @@ pub struct SearchArgs {
     pub turned_start: Option<bool>,
     /// Independent tracks of the whole sequence, each from its own HAGA initialisation with
     /// all its passes; the one whose kept pass has the lowest summed cost is written (default
-    /// 1; each further track costs as much again; not with `--adapt`).
+    /// 2, `--paper` 1; each further track costs as much again; not with `--adapt`).
     #[arg(long, value_name = "N")]
     pub tracks: Option<usize>,
 }
