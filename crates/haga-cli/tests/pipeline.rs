@@ -73,44 +73,32 @@ fn estimate_track_and_eval_work_end_to_end() {
     assert_eq!(a, std::fs::read(d.join("t2/track.amc")).unwrap());
     // Competing hypotheses: every frame is still tracked, and the probe frames carry the
     // work of all of them.
-    let evals = |out: &str| -> f64 {
-        let s: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(d.join(out).join("summary.json")).unwrap(),
-        )
-        .unwrap();
-        assert_eq!(s["frames"], 10);
-        s["evaluations_per_frame"].as_f64().unwrap()
-    };
-    for (h, out) in [("1", "h1"), ("3", "h3")] {
-        let args = [
-            "--init-budget",
-            "600",
-            "--no-overlays",
-            "--hypotheses",
-            h,
-            "--probe-frames",
-            "3",
-        ];
-        track(d, "frames", out, &args).success();
-    }
-    assert!(evals("h3") > evals("h1") + 2.0 * 600.0 / 10.0);
-    // The turned start (on by default) tracks a second hypothesis over the probe frames;
-    // off, it costs nothing and is recorded as not taken.
-    let args = [
-        "--init-budget",
-        "600",
-        "--no-overlays",
-        "--probe-frames",
-        "3",
-        "--turned-start",
-        "off",
-    ];
-    track(d, "frames", "to", &args).success();
-    assert!(evals("to") < evals("h1"));
     let summary = |out: &str| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(d.join(out).join("summary.json")).unwrap())
             .unwrap()
     };
+    let evals = |out: &str| -> f64 {
+        let s = summary(out);
+        assert_eq!(s["frames"], 10);
+        s["evaluations_per_frame"].as_f64().unwrap()
+    };
+    // A quick track with `hypotheses` competing over 3 probe frames, and `extra` options.
+    let probed = |hypotheses: &'static str, extra: &[&'static str]| -> Vec<&'static str> {
+        let base = ["--init-budget", "600", "--no-overlays", "--hypotheses"];
+        let probe = [hypotheses, "--probe-frames", "3"];
+        base.into_iter()
+            .chain(probe)
+            .chain(extra.iter().copied())
+            .collect()
+    };
+    for (h, out) in [("1", "h1"), ("3", "h3")] {
+        track(d, "frames", out, &probed(h, &[])).success();
+    }
+    assert!(evals("h3") > evals("h1") + 2.0 * 600.0 / 10.0);
+    // The turned start (on by default) tracks a second hypothesis over the probe frames;
+    // off, it costs nothing and is recorded as not taken.
+    track(d, "frames", "to", &probed("1", &["--turned-start", "off"])).success();
+    assert!(evals("to") < evals("h1"));
     assert_eq!(summary("to")["turned_start"], false);
     assert!(summary("h1")["turned_start"].is_boolean());
     track(d, "frames", "bad", &["--turned-start", "sideways"])
@@ -118,18 +106,7 @@ fn estimate_track_and_eval_work_end_to_end() {
         .stderr(predicate::str::contains("--turned-start"));
     // Independent tracks: two by default (the "h1" run), whose kept passes' summed costs are
     // recorded, the cheaper one written and both tracks' work counted; one on request.
-    let args = [
-        "--init-budget",
-        "600",
-        "--no-overlays",
-        "--hypotheses",
-        "1",
-        "--probe-frames",
-        "3",
-        "--tracks",
-        "1",
-    ];
-    track(d, "frames", "one", &args)
+    track(d, "frames", "one", &probed("1", &["--tracks", "1"]))
         .success()
         .stdout(predicate::str::contains("independent tracks").not());
     assert_eq!(summary("one")["tracks"], 1);
@@ -155,10 +132,7 @@ fn estimate_track_and_eval_work_end_to_end() {
     let args = ["--init-budget", "600", "--no-overlays", "--passes", "1"];
     track(d, "frames", "p1", &args).success();
     let passes = |out: &str| -> (Vec<String>, u64) {
-        let s: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(d.join(out).join("summary.json")).unwrap(),
-        )
-        .unwrap();
+        let s = summary(out);
         let dirs = s["passes"].as_array().unwrap().iter();
         let dirs = dirs.map(|p| p["direction"].as_str().unwrap().to_string());
         (dirs.collect(), s["chosen_pass"].as_u64().unwrap())
@@ -173,13 +147,7 @@ fn estimate_track_and_eval_work_end_to_end() {
         .stderr(predicate::str::contains("pass"));
     // The passes are fused where they agree (recorded); --fuse-deg 0 keeps the kept pass
     // alone, a negative threshold is an error.
-    let fused = |out: &str| -> u64 {
-        let s: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(d.join(out).join("summary.json")).unwrap(),
-        )
-        .unwrap();
-        s["fused_frames"].as_u64().unwrap()
-    };
+    let fused = |out: &str| -> u64 { summary(out)["fused_frames"].as_u64().unwrap() };
     assert!(fused("h1") <= 10);
     let args = ["--init-budget", "600", "--no-overlays", "--fuse-deg", "0"];
     track(d, "frames", "f0", &args).success();
@@ -201,8 +169,7 @@ fn estimate_track_and_eval_work_end_to_end() {
     ];
     track(d, "frames", "ad", &args).success();
     assert!(evals("ad") > evals("one"));
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("ad/summary.json")).unwrap()).unwrap();
+    let s = summary("ad");
     let offset = s["adaptation"]["offset_deg"].as_object().unwrap();
     assert!(offset.contains_key("lfemur.rx") && !offset.contains_key("rhand.rz"));
     assert_eq!(s["adaptation"]["updates"].as_array().unwrap().len(), 1);
@@ -216,13 +183,7 @@ fn estimate_track_and_eval_work_end_to_end() {
     )
     .success();
     assert_ne!(a, std::fs::read(d.join("raw/track.amc")).unwrap());
-    let sigma = |out: &str| -> f64 {
-        let s: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(d.join(out).join("summary.json")).unwrap(),
-        )
-        .unwrap();
-        s["smoothing_sigma_frames"].as_f64().unwrap()
-    };
+    let sigma = |out: &str| -> f64 { summary(out)["smoothing_sigma_frames"].as_f64().unwrap() };
     assert_eq!((sigma("t1"), sigma("raw")), (1.5, 0.0));
     // The default σ is the same 0.05 s of motion at any frame rate.
     let args = ["--init-budget", "300", "--no-overlays", "--fps", "120"];
@@ -242,15 +203,14 @@ fn estimate_track_and_eval_work_end_to_end() {
     ] {
         assert!(d.join("t1").join(f).exists(), "{f} missing");
     }
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("t1/summary.json")).unwrap()).unwrap();
+    let t1 = summary("t1");
     for k in [
         "frames",
         "frames_per_second",
         "evaluations_per_frame",
         "reinitialisations",
     ] {
-        assert!(summary.get(k).is_some(), "summary.json lacks {k}");
+        assert!(t1.get(k).is_some(), "summary.json lacks {k}");
     }
     let csv = std::fs::read_to_string(d.join("t1/track.csv")).unwrap();
     assert_eq!(csv.lines().count(), 11);

@@ -6,7 +6,8 @@
 
 use super::estimate::load_model;
 use super::track::{
-    adaptation_json, track_adapted_observations, track_observations, track_params, with_threads,
+    adaptation_json, check_tracks_with_adapt, track_adapted_observations, track_observations,
+    track_params, with_threads,
 };
 use super::{Context, write_output};
 use crate::plot::{Figure, colour, pe, png_and_svg};
@@ -709,9 +710,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     };
     let walk = learn(ctx, walk_trials)?;
     let run = learn(ctx, run_trials)?;
-    if let Some(tracks) = a.search.tracks.filter(|&t| a.adapt && t > 1) {
-        bail!("--tracks {tracks} is not available with --adapt (adaptation runs one track)");
-    }
+    check_tracks_with_adapt(&a.search, a.adapt)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let only: Option<Vec<String>> = a.only.as_ref().map(|s| {
         s.split(',')

@@ -153,6 +153,14 @@ pub struct SearchArgs {
     pub tracks: Option<usize>,
 }
 
+/// `--tracks N > 1` asked for together with `--adapt` (adaptation runs one track) is an error.
+pub fn check_tracks_with_adapt(search: &SearchArgs, adapt: bool) -> Result<()> {
+    if let Some(tracks) = search.tracks.filter(|&t| adapt && t > 1) {
+        bail!("--tracks {tracks} is not available with --adapt (adaptation runs one track)");
+    }
+    Ok(())
+}
+
 /// Tracker parameters from the defaults, `--paper` and explicit overrides.
 pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     let mut p = if paper {
@@ -550,6 +558,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     params.probe_frames = args.probe_frames;
     args.camera.apply(&mut params.init.fitness)?;
     params.check()?;
+    check_tracks_with_adapt(&args.search, args.adapt)?;
     let sigma = smoothing(args.smooth, args.paper, fps)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
@@ -565,9 +574,6 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         "camera_distance_body_heights": params.init.fitness.outline.distance,
     });
     let (mut tracked, used_model) = if args.adapt {
-        if let Some(tracks) = args.search.tracks.filter(|&t| t > 1) {
-            bail!("--tracks {tracks} is not available with --adapt (adaptation runs one track)");
-        }
         let adapt = adapt_params(args.adapt_passes, args.adapt_window, args.adapt_dofs)?;
         let observations = (0..files.len())
             .map(&mut observe_frame)

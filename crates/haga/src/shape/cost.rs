@@ -148,9 +148,8 @@ fn paper_cost_within_impl(query: &Descriptors, candidate: &Descriptors, limit: f
     let (bins, sb) = (candidate.bins, candidate.sector_bins);
     let ring = candidate.angular.max(1);
     let mut total = 0.0f64;
-    // The group holding the successor of the previous row's best candidate is scored first
-    // (boundary points advance together along both contours), which makes the row's best
-    // small early.
+    // The group holding the previous row's best candidate is scored first (boundary points
+    // advance together along both contours), which makes the row's best small early.
     let mut start = 0usize;
     for j in 0..query.len {
         let q = &query.row(j)[..bins];
