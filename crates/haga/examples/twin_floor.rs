@@ -1,5 +1,6 @@
 //! The "twin floor": how well a motion subspace represents the left–right mirror of a test
-//! sequence, beside the ordinary floor (README, Tracking, why the 45° rows fail).
+//! sequence, beside the ordinary floor (`docs/experiments.md`, "Perspective and the depth
+//! twin": why the 45° rows failed).
 //!
 //! A silhouette cannot tell a pose from its depth twin (the left–right mirrored pose seen
 //! from the mirrored direction), and `haga eval`'s left–right resolved error forgives that
