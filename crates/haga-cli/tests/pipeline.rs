@@ -121,6 +121,15 @@ fn estimate_track_and_eval_work_end_to_end() {
     let chosen = s["chosen_track"].as_u64().unwrap() as usize;
     assert!(costs[chosen] <= costs[1 - chosen]);
     assert!(evals("h1") > 1.5 * evals("one"));
+    // The written track is fused with the other where they agree (on by default, recorded);
+    // off on request, with the same tracks and choices.
+    assert!(s["track_fused_frames"].as_u64().unwrap() <= 10);
+    track(d, "frames", "nf", &probed("1", &["--fuse-tracks", "off"])).success();
+    assert_eq!(summary("nf")["track_fused_frames"], 0);
+    assert_eq!(summary("nf")["track_costs"], s["track_costs"]);
+    track(d, "frames", "bad", &["--fuse-tracks", "maybe"])
+        .code(2)
+        .stderr(predicate::str::contains("--fuse-tracks"));
     track(d, "frames", "bad", &["--tracks", "0"])
         .code(2)
         .stderr(predicate::str::contains("track"));

@@ -110,6 +110,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "passes" => tp.passes = x as usize,
             "tracks" => tp.tracks = x as usize,
             "fuse" => tp.fuse_deg = x,
+            "fusetracks" => tp.fuse_tracks = x > 0.0,
             "dist" => tp.init.fitness.outline.distance = x,
             "cells" => tp.init.fitness.outline.cells = x as usize,
             "iso" => tp.init.fitness.outline.iso_sigmas = x,

@@ -749,7 +749,14 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         },
         eff.temporal_prior,
         if tracks > 1 {
-            format!(", best of {tracks} independent tracks by summed cost")
+            format!(
+                ", best of {tracks} independent tracks by summed cost{}",
+                if eff.fuse_tracks && fuse > 0.0 {
+                    ", fused where they agree"
+                } else {
+                    ""
+                }
+            )
         } else {
             String::new()
         },
@@ -933,7 +940,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": eff.temporal_prior,
             "passes": passes, "fuse_deg": fuse, "camera_distance": a.camera.camera_distance,
-            "turned_start": eff.turned_start, "tracks": tracks,
+            "turned_start": eff.turned_start, "tracks": tracks, "fuse_tracks": eff.fuse_tracks,
             "smoothing_sigma_frames": sigma, "init_budget": eff.init.budget,
             "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,

@@ -151,6 +151,11 @@ pub struct SearchArgs {
     /// 2, `--paper` 1; each further track costs as much again; not with `--adapt`).
     #[arg(long, value_name = "N")]
     pub tracks: Option<usize>,
+    /// Fuse the independent tracks where they agree, as the passes are (within
+    /// `--fuse-deg`): a frame gets the mean of the written track's state and every other
+    /// track's that agrees with it (default on, `--paper` off).
+    #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
+    pub fuse_tracks: Option<bool>,
 }
 
 /// `--tracks N > 1` asked for together with `--adapt` (adaptation runs one track) is an error.
@@ -178,6 +183,7 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p.fuse_deg = search.fuse_deg.unwrap_or(p.fuse_deg);
     p.turned_start = search.turned_start.unwrap_or(p.turned_start);
     p.tracks = search.tracks.unwrap_or(p.tracks);
+    p.fuse_tracks = search.fuse_tracks.unwrap_or(p.fuse_tracks);
     p
 }
 
@@ -222,6 +228,8 @@ pub struct Tracked {
     pub track_costs: Vec<f64>,
     /// Which of them was written.
     pub chosen_track: usize,
+    /// Frames then fused with agreeing tracks ([`haga::track::MultiPass::track_fused`]).
+    pub track_fused: usize,
     /// Wall-clock seconds of the tracking (observations included).
     pub seconds: f64,
 }
@@ -317,6 +325,7 @@ pub fn track_observations(
         turned: multi.turned,
         track_costs: multi.track_costs,
         chosen_track: multi.chosen_track,
+        track_fused: multi.track_fused,
         seconds: start.elapsed().as_secs_f64(),
     })
 }
@@ -358,6 +367,7 @@ pub fn track_adapted_observations(
         turned: r.turned,
         track_costs: Vec::new(),
         chosen_track: 0,
+        track_fused: 0,
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok((tracked, r.adaptation, r.subspace))
@@ -431,6 +441,7 @@ pub fn write_track_outputs(
         "tracks": tracked.track_costs.len().max(1),
         "track_costs": tracked.track_costs,
         "chosen_track": tracked.chosen_track,
+        "track_fused_frames": tracked.track_fused,
     });
     if let (Some(s), Some(e)) = (summary.as_object_mut(), extra.as_object()) {
         for (k, v) in e {
@@ -649,10 +660,12 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             .collect();
         outln!(
             text,
-            "independent tracks (summed cost of the kept pass): {}; wrote track {} (chosen_track {} in summary.json)",
+            "independent tracks (summed cost of the kept pass): {}; wrote track {} (chosen_track {} in summary.json), fused with an agreeing track on {} of {} frames",
             costs.join(", "),
             tracked.chosen_track + 1,
-            tracked.chosen_track
+            tracked.chosen_track,
+            tracked.track_fused,
+            tracked.frames.len()
         );
     }
     if tracked.turned {

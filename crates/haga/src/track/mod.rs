@@ -39,6 +39,9 @@
 //!   sequence tells a track that started in a poor basin from a good one where no single
 //!   frame can (README, Tracking: 3.54° → 3.29° over 54 runs on trials outside Table 4, at
 //!   twice the evaluations). Track 0 is bit-identical to a single track's.
+//!   Where another track agrees with the returned one on a frame (within `fuse_deg`), the
+//!   frame gets the mean of their states (`fuse_tracks`, default on), as the passes are
+//!   fused; this changes no choice (README, Tracking: 3.29° → 3.25° over the same runs).
 //! * **Posture adaptation** for people the subspace has not seen: [`adapt`] (one track).
 //! * **Offline smoothing** of a tracked sequence: [`smooth`].
 //! * **Best of recombinant and candidates**: the recombinant of Eq. (14) is evaluated and
@@ -154,6 +157,11 @@ pub struct TrackParams {
     /// from its own HAGA initialisation and random stream, with all its passes; the one whose
     /// kept pass has the lowest summed cost is returned (1: one track).
     pub tracks: usize,
+    /// Fusion across the independent tracks (beyond the paper; [`further_tracks`]): on each
+    /// frame where another track's (fused) joint angles lie within `fuse_deg` of the
+    /// returned track's, the frame's state becomes the mean of those tracks' states, as the
+    /// passes are fused. It changes no choice of pass or track.
+    pub fuse_tracks: bool,
 }
 
 impl Default for TrackParams {
@@ -187,6 +195,7 @@ impl Default for TrackParams {
             passes: 2,
             fuse_deg: 5.0,
             tracks: 2,
+            fuse_tracks: true,
         }
     }
 }
@@ -216,6 +225,7 @@ impl TrackParams {
             fuse_deg: 0.0,
             turned_start: false,
             tracks: 1,
+            fuse_tracks: false,
             reinit_factor: f64::INFINITY,
             flip_margin: f64::INFINITY,
             ..Self::default()
@@ -363,6 +373,9 @@ pub struct MultiPass {
     pub track_costs: Vec<f64>,
     /// Index of the returned track in `track_costs`.
     pub chosen_track: usize,
+    /// Frames whose state was then averaged with the other tracks that agree with it there
+    /// ([`TrackParams::fuse_tracks`]).
+    pub track_fused: usize,
 }
 
 impl MultiPass {
@@ -496,6 +509,7 @@ pub fn further_passes<R: Rng + ?Sized>(
         turned: false,
         track_costs: vec![kept],
         chosen_track: 0,
+        track_fused: 0,
     })
 }
 
@@ -531,16 +545,20 @@ pub fn further_tracks<R: Rng + ?Sized>(
             others.push(run.frames);
         }
     }
+    if params.fuse_tracks {
+        best.track_fused =
+            fuse_agreeing(subspace, params, observations, &others, &mut best.frames)?;
+    }
     count_work(&mut best.frames, &others);
     best.track_costs = costs;
     Ok(best)
 }
 
-/// Replaces each frame of the kept pass `frames` (already taken out of `runs`) by the mean
-/// state of itself and every other pass whose joint angles lie within
-/// `params.fuse_deg` of it on that frame, with its cost evaluated afresh (in parallel over
-/// the frames; the evaluation and the time are counted on the frame); returns how many
-/// frames were fused.
+/// Replaces each frame of the kept pass `frames` (already taken out of `runs`, where it
+/// may have left an empty run) by the mean state of itself and every other pass (or track)
+/// whose joint angles lie within `params.fuse_deg` of it on that frame, with its cost
+/// evaluated afresh (in parallel over the frames; the evaluation and the time are counted
+/// on the frame); returns how many frames were fused.
 fn fuse_agreeing(
     subspace: &MotionSubspace,
     params: &TrackParams,
@@ -548,7 +566,7 @@ fn fuse_agreeing(
     runs: &[Vec<FrameResult>],
     frames: &mut [FrameResult],
 ) -> Result<usize, EstimateError> {
-    if params.fuse_deg <= 0.0 || runs.len() < 2 {
+    if params.fuse_deg <= 0.0 || runs.iter().all(|r| r.is_empty()) {
         return Ok(0);
     }
     let start = std::time::Instant::now();
@@ -1454,16 +1472,32 @@ mod tests {
         assert_eq!(plain.passes, fused.passes);
         assert_eq!(plain.chosen, fused.chosen);
         assert!(fused.fused > 0, "no frame fused");
+        assert_eq!(
+            fused_frames(&sub, &obs, &p, &plain.frames, &fused.frames),
+            fused.fused
+        );
+    }
+
+    /// Checks the frames of a fused track against the same track unfused, and returns how
+    /// many changed. A changed frame costs one fresh evaluation, counted; its cost is its
+    /// state's own; its joints are the midpoint of two vectors that lie within `fuse_deg` of
+    /// each other (two passes or two tracks; reconstruction is affine); its flags are kept.
+    fn fused_frames(
+        sub: &MotionSubspace,
+        obs: &[Observation],
+        p: &TrackParams,
+        plain: &[FrameResult],
+        fused: &[FrameResult],
+    ) -> usize {
         let mut buf = FitnessBuffers::default();
         let mut changed = 0;
-        for ((a, b), o) in plain.frames.iter().zip(&fused.frames).zip(&obs) {
+        for ((a, b), o) in plain.iter().zip(fused).zip(obs) {
             if a.estimate == b.estimate {
                 continue;
             }
             changed += 1;
-            // One fresh evaluation, counted, and the cost is the fused state's own.
             assert_eq!(b.estimate.evaluations, a.estimate.evaluations + 1);
-            let fit = Fitness::new(&sub, o, p.init.fitness);
+            let fit = Fitness::new(sub, o, p.init.fitness);
             let c = fit
                 .cost_subspace(b.estimate.global, &b.estimate.coords, &mut buf)
                 .unwrap();
@@ -1472,8 +1506,6 @@ mod tests {
                 "{c} against {}",
                 b.estimate.cost
             );
-            // With two passes the fused joints are the midpoint of two vectors that lie
-            // within the threshold of each other (reconstruction is affine).
             let d = joint_error_deg(&a.estimate.joints, &b.estimate.joints);
             assert!(
                 d < p.fuse_deg / 2.0 + 1e-9,
@@ -1481,7 +1513,40 @@ mod tests {
             );
             assert_eq!((a.reinit, a.flipped), (b.reinit, b.flipped));
         }
-        assert_eq!(changed, fused.fused);
+        changed
+    }
+
+    #[test]
+    fn agreeing_tracks_are_fused_without_changing_any_choice() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(4);
+        let (sub, obs) = walk_observations(&mut rng, 0..24);
+        let mut p = quick_params();
+        p.turned_start = false;
+        p.tracks = 2;
+        let run = |fuse_tracks: bool| {
+            let p = TrackParams {
+                fuse_tracks,
+                ..p.clone()
+            };
+            let mut r = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(6);
+            track_passes(&sub, &p, &obs, &mut r, |_| {}).unwrap()
+        };
+        let plain = run(false);
+        let fused = run(true);
+        assert_eq!(plain.track_fused, 0);
+        // The same passes and tracks, the same choices: only the written frames move.
+        assert_eq!(plain.passes, fused.passes);
+        assert_eq!(
+            (plain.chosen, plain.fused, plain.chosen_track),
+            (fused.chosen, fused.fused, fused.chosen_track)
+        );
+        assert_eq!(plain.track_costs, fused.track_costs);
+        assert!(fused.track_fused > 0, "no frame fused across the tracks");
+        assert_eq!(
+            fused_frames(&sub, &obs, &p, &plain.frames, &fused.frames),
+            fused.track_fused
+        );
+        assert!(!TrackParams::paper().fuse_tracks);
     }
 
     #[test]
