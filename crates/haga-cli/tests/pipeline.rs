@@ -193,11 +193,13 @@ fn estimate_track_and_eval_work_end_to_end() {
     .success();
     assert_ne!(a, std::fs::read(d.join("raw/track.amc")).unwrap());
     let sigma = |out: &str| -> f64 { summary(out)["smoothing_sigma_frames"].as_f64().unwrap() };
-    assert_eq!((sigma("t1"), sigma("raw")), (1.5, 0.0));
-    // The default σ is the same 0.05 s of motion at any frame rate.
+    // The default σ: the time in which the walking model's training motion moves its joints
+    // by 2.1° (about 0.05 s), the same time at any frame rate.
+    assert!((sigma("t1") - 1.5).abs() < 0.05, "σ {}", sigma("t1"));
+    assert_eq!(sigma("raw"), 0.0);
     let args = ["--init-budget", "300", "--no-overlays", "--fps", "120"];
     track(d, "frames", "f120", &args).success();
-    assert_eq!(sigma("f120"), 6.0);
+    assert!((sigma("f120") - 4.0 * sigma("t1")).abs() < 1e-9);
     track(d, "frames", "bad", &["--smooth", "-1"]).code(2);
     track(d, "frames", "bad", &["--camera-distance", "0.5"])
         .code(2)

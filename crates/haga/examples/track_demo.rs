@@ -195,10 +195,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let multi = haga::track::track_passes(&sub, &tp, &obs, &mut rng, |_| {})?;
         let secs = t0.elapsed().as_secs_f64();
         let mut frames = multi.frames;
-        let sigma: f64 = std::env::var("SMOOTH")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(0.0);
+        // SMOOTH=σ in frames, or SMOOTH=auto for the default width of the model.
+        let sigma: f64 = match std::env::var("SMOOTH").ok().as_deref() {
+            Some("auto") => haga::track::smooth::default_sigma_frames(&sub, tp.frame_rate),
+            v => v.and_then(|v| v.parse().ok()).unwrap_or(0.0),
+        };
         haga::track::smooth_track(&sub, &mut frames, sigma);
         let est: Vec<_> = frames.iter().map(|f| f.estimate.pose()).collect();
         let rep = evaluate(&skel, &seq.truth_camera, &est)?;

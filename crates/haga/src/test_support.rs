@@ -6,11 +6,25 @@ use crate::subspace::{MotionSubspace, SubspaceParams, TrainingSet};
 /// Subject 07's skeleton, the walk 07_01, and its subspace with default parameters, fitted
 /// with `rng`.
 pub fn walking_07_01<R: rand::Rng + ?Sized>(rng: &mut R) -> (Skeleton, Motion, MotionSubspace) {
+    trial("07.asf", "07_01", rng)
+}
+
+/// Subject 09's skeleton, the run 09_02, and its subspace with default parameters, fitted
+/// with `rng`.
+pub fn running_09_02<R: rand::Rng + ?Sized>(rng: &mut R) -> (Skeleton, Motion, MotionSubspace) {
+    trial("09.asf", "09_02", rng)
+}
+
+fn trial<R: rand::Rng + ?Sized>(
+    asf: &str,
+    name: &str,
+    rng: &mut R,
+) -> (Skeleton, Motion, MotionSubspace) {
     let d = crate::data::locate_data(None).unwrap();
-    let s = Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
-    let m = Motion::from_amc_file(d.join("cmu/07_01.amc"), &s).unwrap();
+    let s = Skeleton::from_asf_file(d.join("cmu").join(asf)).unwrap();
+    let m = Motion::from_amc_file(d.join("cmu").join(format!("{name}.amc")), &s).unwrap();
     let sub = SubspaceParams::default()
-        .fit(&[TrainingSet::whole("07_01", &s, &m)], rng)
+        .fit(&[TrainingSet::whole(name, &s, &m)], rng)
         .unwrap();
     (s, m, sub)
 }

@@ -149,7 +149,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     //    compared with subject 35's (the same CMU DOF layout).
     let params = track_params(args.paper, seq.frame_rate, &Default::default());
     let track_dir = args.out.join("track");
-    let sigma = smoothing(None, args.paper, seq.frame_rate)?;
+    let sigma = smoothing(None, args.paper, seq.frame_rate, &model)?;
     let mut sources: Vec<OverlaySource> = Vec::new();
     let mut tracked = with_threads(args.threads, || {
         track_observations(
@@ -185,7 +185,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let (fps, evals, reinit, flips) = tracked.figures();
     outln!(
         text,
-        "3. tracked them at {fps:.1} frames per second ({evals:.0} evaluations per frame, {}, {}; smoothed over σ = {sigma} frames): {}/track.amc, track.bvh, track.csv, overlays/",
+        "3. tracked them at {fps:.1} frames per second ({evals:.0} evaluations per frame, {}, {}; smoothed over σ = {sigma:.2} frames): {}/track.amc, track.bvh, track.csv, overlays/",
         super::counted(reinit, "re-initialisation", "re-initialisations"),
         super::counted(flips, "flip", "flips"),
         track_dir.display()

@@ -129,8 +129,9 @@ pub struct Table4Args {
     /// offset (truth mean pose − model mean over the adapted DOFs).
     #[arg(long)]
     adapt: bool,
-    /// Offline smoothing σ in frames (see `haga track --smooth`; default 0.05 s of motion,
-    /// 1.5 frames at 30 Hz; off with `--paper`).
+    /// Offline smoothing σ in frames (see `haga track --smooth`; default: per model, the
+    /// time in which its training motion moves its joints by 2.1° on average; off with
+    /// `--paper`).
     #[arg(long)]
     smooth: Option<f64>,
     #[command(flatten)]
@@ -697,11 +698,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         bail!("--seeds and --every must be at least 1");
     }
     let views = parse_views(&a.views)?;
-    let sigma = super::track::smoothing(
-        a.smooth,
-        a.paper,
-        haga::mocap::CMU_FRAME_RATE / a.every as f64,
-    )?;
+    let rate = haga::mocap::CMU_FRAME_RATE / a.every as f64;
     let multi = a.models != "paper";
     let (walk_trials, run_trials) = match a.models.as_str() {
         "all-trials" => (WALK_ALL, RUN_ALL),
@@ -710,6 +707,8 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     };
     let walk = learn(ctx, walk_trials)?;
     let run = learn(ctx, run_trials)?;
+    let sigma_walk = super::track::smoothing(a.smooth, a.paper, rate, &walk)?;
+    let sigma_run = super::track::smoothing(a.smooth, a.paper, rate, &run)?;
     check_tracks_with_adapt(&a.search, a.adapt)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let only: Option<Vec<String>> = a.only.as_ref().map(|s| {
@@ -725,7 +724,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     let mut md = String::new();
     outln!(
         md,
-        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{} ({} pass{}{}, temporal prior {}{}), smoothed over σ = {} frames; walking model from {} (m = {}), running model from {} (m = {}).{}\n",
+        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{} ({} pass{}{}, temporal prior {}{}), smoothed over σ = {:.2} / {:.2} frames (walking / running); walking model from {} (m = {}), running model from {} (m = {}).{}\n",
         a.every,
         haga::mocap::CMU_FRAME_RATE / a.every as f64,
         a.noise,
@@ -760,7 +759,8 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         } else {
             String::new()
         },
-        sigma,
+        sigma_walk,
+        sigma_run,
         trial_names(walk_trials),
         walk.dim(),
         trial_names(run_trials),
@@ -793,7 +793,11 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         {
             continue;
         }
-        let model = if kind == "walking" { &walk } else { &run };
+        let (model, sigma) = if kind == "walking" {
+            (&walk, sigma_walk)
+        } else {
+            (&run, sigma_run)
+        };
         let (_, skel): (PathBuf, Skeleton) = ctx.skeleton(Path::new(asf))?;
         let (_, motion): (PathBuf, Motion) = ctx.motion(Path::new(amc), &skel)?;
         for &yaw in &views {
@@ -941,7 +945,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": eff.temporal_prior,
             "passes": passes, "fuse_deg": fuse, "camera_distance": a.camera.camera_distance,
             "turned_start": eff.turned_start, "tracks": tracks, "fuse_tracks": eff.fuse_tracks,
-            "smoothing_sigma_frames": sigma, "init_budget": eff.init.budget,
+            "smoothing_sigma_frames": {"walking": sigma_walk, "running": sigma_run}, "init_budget": eff.init.budget,
             "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,
         }),

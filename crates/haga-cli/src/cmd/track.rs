@@ -59,8 +59,9 @@ pub struct Args {
     #[arg(long, default_value_t = 10)]
     probe_frames: usize,
     /// Offline smoothing: Gaussian σ in frames over the tracked headings and coordinates,
-    /// never across a re-initialisation or flip (default 0.05 s of motion: 1.5 frames at
-    /// 30 Hz, 6 at 120 Hz; 0 or `--paper`: off).
+    /// never across a re-initialisation or flip (default: the time in which the model's
+    /// training motion moves its joints by 2.1° on average, 1.5 frames at 30 Hz for walking
+    /// from 07_01 and 1.06 for running from 09_02; 0 or `--paper`: off).
     #[arg(long)]
     smooth: Option<f64>,
     #[command(flatten)]
@@ -496,20 +497,22 @@ pub fn write_overlays(
     Ok(())
 }
 
-/// The smoothing σ in frames of `--smooth` for a sequence at `frame_rate` Hz (default
-/// [`DEFAULT_SMOOTHING`] frames at 30 Hz, scaled to the rate: the same 0.05 s of motion at
-/// any rate; off in paper mode).
-pub fn smoothing(smooth: Option<f64>, paper: bool, frame_rate: f64) -> Result<f64> {
+/// The smoothing σ in frames of `--smooth` for a sequence at `frame_rate` Hz tracked with
+/// `model` (default: the time in which the model's training motion moves its joints by
+/// 2.1° on average, `haga::track::smooth::default_sigma_frames`; off in paper mode).
+pub fn smoothing(
+    smooth: Option<f64>,
+    paper: bool,
+    frame_rate: f64,
+    model: &MotionSubspace,
+) -> Result<f64> {
     match smooth {
         Some(s) if s.is_finite() && s >= 0.0 => Ok(s),
         Some(s) => bail!("--smooth must be a number of frames ≥ 0, got {s}"),
         None if paper => Ok(0.0),
-        None => Ok(DEFAULT_SMOOTHING * frame_rate / 30.0),
+        None => Ok(haga::track::smooth::default_sigma_frames(model, frame_rate)),
     }
 }
-
-/// Default σ of the offline smoother in frames of a 30 Hz sequence.
-pub const DEFAULT_SMOOTHING: f64 = 1.5;
 
 /// Builds the thread pool of `--threads` (the global one when absent).
 pub fn with_threads<T>(threads: Option<usize>, f: impl FnOnce() -> Result<T> + Send) -> Result<T>
@@ -570,7 +573,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     args.camera.apply(&mut params.init.fitness)?;
     params.check()?;
     check_tracks_with_adapt(&args.search, args.adapt)?;
-    let sigma = smoothing(args.smooth, args.paper, fps)?;
+    let sigma = smoothing(args.smooth, args.paper, fps, &model)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let overlays = args.out.join("overlays");

@@ -13,11 +13,69 @@
 //! averages across such a jump, where a pose and its mirror would be blended. The per-frame
 //! cost, evaluations and time stay the tracker's (the cost is that of the estimate before
 //! smoothing). Measured gains are in the README.
+//!
+//! **Default width** ([`default_sigma_frames`]): a kernel that averages over more motion
+//! blurs the motion itself, one over less leaves jitter, and a run moves its joints faster
+//! than a walk. So the default σ is the time in which the training motion moves its joints
+//! by [`SMOOTHING_MOTION_DEG`] on average: 0.050 s for walking learned from 07_01 (1.5 frames
+//! at 30 Hz, the width chosen for walking in session 9), 0.035 s for running from 09_02 (1.06
+//! frames). On the held-out runs this gave 3.19° against 3.25° for 1.5 frames everywhere
+//! (README, Tracking).
 
 use super::FrameResult;
-use crate::kinematics::wrap_deg;
+use crate::kinematics::{joint_error_deg, wrap_deg};
 use crate::optim::pose::root_of_heading;
 use crate::subspace::MotionSubspace;
+
+/// The mean joint-angle motion, in degrees, that the default σ spans
+/// ([`default_sigma_frames`]).
+pub const SMOOTHING_MOTION_DEG: f64 = 2.1;
+
+/// The training motion's speed in the subspace: the mean absolute change of the
+/// reconstructed joint angles (Eq. 1; the mean over the DOFs, as Eq. 9 measures errors) per
+/// second, over consecutive frames of each training source; `None` without two consecutive
+/// frames.
+pub fn motion_speed_deg_per_s(subspace: &MotionSubspace) -> Option<f64> {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for i in 1..subspace.coords.len() {
+        let (a, b) = (subspace.frames[i - 1], subspace.frames[i]);
+        let Some(source) = subspace.sources.get(b.source) else {
+            continue;
+        };
+        if a.source != b.source || b.frame != a.frame + 1 {
+            continue;
+        }
+        let (ja, jb) = (
+            subspace.reconstruct(&subspace.coords[i - 1]),
+            subspace.reconstruct(&subspace.coords[i]),
+        );
+        sum += joint_error_deg(&ja, &jb) * source.frame_rate;
+        n += 1;
+    }
+    (n > 0 && sum > 0.0).then(|| sum / n as f64)
+}
+
+/// The default smoothing σ, in frames of a sequence at `frame_rate` Hz: the time in which
+/// the training motion moves its joints by [`SMOOTHING_MOTION_DEG`] on average (see the
+/// module documentation). Without a measurable training motion, 0.05 s.
+///
+/// ```
+/// # let data = haga::data::locate_data(None).unwrap();
+/// use haga::mocap::{Motion, Skeleton};
+/// use haga::subspace::{SubspaceParams, TrainingSet};
+/// use rand::SeedableRng;
+/// let skel = Skeleton::from_asf_file(data.join("cmu/07.asf"))?;
+/// let walk = Motion::from_amc_file(data.join("cmu/07_01.amc"), &skel)?;
+/// let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+/// let model = SubspaceParams::default().fit(&[TrainingSet::whole("07_01", &skel, &walk)], &mut rng)?;
+/// let sigma = haga::track::smooth::default_sigma_frames(&model, 30.0);
+/// assert!((sigma - 1.5).abs() < 0.05);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn default_sigma_frames(subspace: &MotionSubspace, frame_rate: f64) -> f64 {
+    let seconds = motion_speed_deg_per_s(subspace).map_or(0.05, |v| SMOOTHING_MOTION_DEG / v);
+    seconds * frame_rate
+}
 
 /// Smooths tracked `frames` in place with a Gaussian of `sigma` frames (≤ 0 or not finite:
 /// unchanged). `subspace` must be the model the frames were tracked with.
@@ -132,6 +190,29 @@ mod tests {
         assert!((wrap_deg(f.heading[0] - (179.0 + 2.0))).abs() < 1e-9);
         assert_eq!(f.joints, sub.reconstruct(&f.coords));
         assert_eq!(f.cost, 1.0);
+    }
+
+    #[test]
+    fn the_default_width_spans_the_same_motion_for_a_walk_and_a_run() {
+        let walk = model();
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+        let run = crate::test_support::running_09_02(&mut rng).2;
+        let (vw, vr) = (
+            motion_speed_deg_per_s(&walk).unwrap(),
+            motion_speed_deg_per_s(&run).unwrap(),
+        );
+        // A run moves its joints faster than a walk, so its kernel is narrower in time.
+        assert!(vr > 1.2 * vw, "{vr} against {vw}");
+        let (sw, sr) = (
+            default_sigma_frames(&walk, 30.0),
+            default_sigma_frames(&run, 30.0),
+        );
+        assert!(sr < sw);
+        for (s, v) in [(sw, vw), (sr, vr)] {
+            assert!((s / 30.0 * v - SMOOTHING_MOTION_DEG).abs() < 1e-9);
+        }
+        // The same time at any frame rate.
+        assert!((default_sigma_frames(&walk, 120.0) - 4.0 * sw).abs() < 1e-9);
     }
 
     #[test]
