@@ -14,7 +14,8 @@
 //! one by one in a single forward pass).
 //! `VERBOSE=1` prints every frame (with the costs of the truth, its projection and its depth
 //! twin), `FRAMES=1` every frame of a multi-pass track; `TRAIN="09.asf 09_02.amc"` learns from another trial,
-//! `MODEL=walk.json` loads a model file; `adapt=P` (with `awin`, `aframes`, `abudget`,
+//! `MODEL=walk.json` loads a model file; `SMOOTH=σ` (frames) or `SMOOTH=auto` (the model's
+//! default width) smooths a multi-pass track; `adapt=P` (with `awin`, `aframes`, `abudget`,
 //! `astep`, `arange`, `aprior`, `aweight`, `adofs`, `acma`) tracks with posture adaptation.
 
 use haga::metrics::{evaluate, reference_errors};
