@@ -400,6 +400,15 @@ impl MotionSubspace {
         self.basis.len()
     }
 
+    /// Whether training frame `later` comes `r` source frames after training frame
+    /// `earlier` of the same training motion (false for indices out of range).
+    pub fn follows(&self, later: usize, earlier: usize, r: usize) -> bool {
+        match (self.frames.get(later), self.frames.get(earlier)) {
+            (Some(a), Some(b)) => a.source == b.source && a.frame == b.frame + r,
+            _ => false,
+        }
+    }
+
     /// Number of joint DOFs (56 for CMU).
     pub fn dofs(&self) -> usize {
         self.mean.len()

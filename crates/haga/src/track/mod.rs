@@ -756,8 +756,7 @@ fn coordinate_speed(subspace: &MotionSubspace) -> (Vec<f64>, f64) {
     let mut sum = vec![0.0; m];
     let mut n = 0usize;
     for i in 1..subspace.coords.len() {
-        let (a, b) = (subspace.frames[i - 1], subspace.frames[i]);
-        if a.source == b.source && b.frame == a.frame + 1 {
+        if subspace.follows(i, i - 1, 1) {
             for (k, s) in sum.iter_mut().enumerate() {
                 let d = subspace.coords[i][k] - subspace.coords[i - 1][k];
                 *s += d * d;
@@ -978,10 +977,7 @@ impl<'a> Tracker<'a> {
             } else {
                 i + r
             };
-            if j >= sub.coords.len()
-                || sub.frames[j].source != sub.frames[i].source
-                || sub.frames[i.max(j)].frame != sub.frames[i.min(j)].frame + r
-            {
+            if !sub.follows(i.max(j), i.min(j), r) {
                 continue;
             }
             let d: f64 = c
@@ -1463,8 +1459,7 @@ mod tests {
                 fuse_deg,
                 ..p.clone()
             };
-            let mut r = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
-            track_passes(&sub, &p, &obs, &mut r, |_| {}).unwrap()
+            seeded_track(&sub, &obs, &p, 5)
         };
         let plain = run(0.0);
         let fused = run(p.fuse_deg);
@@ -1476,6 +1471,17 @@ mod tests {
             fused_frames(&sub, &obs, &p, &plain.frames, &fused.frames),
             fused.fused
         );
+    }
+
+    /// [`track_passes`] on a generator seeded with `seed`.
+    fn seeded_track(
+        sub: &MotionSubspace,
+        obs: &[Observation],
+        p: &TrackParams,
+        seed: u64,
+    ) -> MultiPass {
+        let mut r = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        track_passes(sub, p, obs, &mut r, |_| {}).unwrap()
     }
 
     /// Checks the frames of a fused track against the same track unfused, and returns how
@@ -1523,16 +1529,17 @@ mod tests {
         let mut p = quick_params();
         p.turned_start = false;
         p.tracks = 2;
-        let run = |fuse_tracks: bool| {
-            let p = TrackParams {
-                fuse_tracks,
+        p.fuse_tracks = true;
+        let plain = seeded_track(
+            &sub,
+            &obs,
+            &TrackParams {
+                fuse_tracks: false,
                 ..p.clone()
-            };
-            let mut r = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(6);
-            track_passes(&sub, &p, &obs, &mut r, |_| {}).unwrap()
-        };
-        let plain = run(false);
-        let fused = run(true);
+            },
+            6,
+        );
+        let fused = seeded_track(&sub, &obs, &p, 6);
         assert_eq!(plain.track_fused, 0);
         // The same passes and tracks, the same choices: only the written frames move.
         assert_eq!(plain.passes, fused.passes);

@@ -36,20 +36,20 @@ pub const SMOOTHING_MOTION_DEG: f64 = 2.1;
 /// second, over consecutive frames of each training source; `None` without two consecutive
 /// frames.
 pub fn motion_speed_deg_per_s(subspace: &MotionSubspace) -> Option<f64> {
+    let joints: Vec<Vec<f64>> = subspace
+        .coords
+        .iter()
+        .map(|c| subspace.reconstruct(c))
+        .collect();
     let (mut sum, mut n) = (0.0, 0usize);
-    for i in 1..subspace.coords.len() {
-        let (a, b) = (subspace.frames[i - 1], subspace.frames[i]);
-        let Some(source) = subspace.sources.get(b.source) else {
+    for i in 1..joints.len() {
+        let Some(source) = subspace.sources.get(subspace.frames[i].source) else {
             continue;
         };
-        if a.source != b.source || b.frame != a.frame + 1 {
+        if !subspace.follows(i, i - 1, 1) {
             continue;
         }
-        let (ja, jb) = (
-            subspace.reconstruct(&subspace.coords[i - 1]),
-            subspace.reconstruct(&subspace.coords[i]),
-        );
-        sum += joint_error_deg(&ja, &jb) * source.frame_rate;
+        sum += joint_error_deg(&joints[i - 1], &joints[i]) * source.frame_rate;
         n += 1;
     }
     (n > 0 && sum > 0.0).then(|| sum / n as f64)
