@@ -104,6 +104,14 @@ fn estimate_track_and_eval_work_end_to_end() {
     track(d, "frames", "bad", &["--turned-start", "sideways"])
         .code(2)
         .stderr(predicate::str::contains("--turned-start"));
+    // So does the twin start (the first estimate's depth twin).
+    track(d, "frames", "tw", &probed("1", &["--twin-start", "off"])).success();
+    assert!(evals("tw") < evals("h1"));
+    assert_eq!(summary("tw")["twin_start"], false);
+    assert!(summary("h1")["twin_start"].is_boolean());
+    track(d, "frames", "bad", &["--twin-start", "mirrored"])
+        .code(2)
+        .stderr(predicate::str::contains("--twin-start"));
     // Independent tracks: two by default (the "h1" run), whose kept passes' summed costs are
     // recorded, the cheaper one written and both tracks' work counted; one on request.
     track(d, "frames", "one", &probed("1", &["--tracks", "1"]))
@@ -138,8 +146,7 @@ fn estimate_track_and_eval_work_end_to_end() {
         .stderr(predicate::str::contains("--tracks"));
     // Two passes by default (forward, then backward), one on request; the kept pass is
     // recorded and every pass's work counted.
-    let args = ["--init-budget", "600", "--no-overlays", "--passes", "1"];
-    track(d, "frames", "p1", &args).success();
+    track(d, "frames", "p1", &probed("1", &["--passes", "1"])).success();
     let passes = |out: &str| -> (Vec<String>, u64) {
         let s = summary(out);
         let dirs = s["passes"].as_array().unwrap().iter();

@@ -112,6 +112,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "tracks" => tp.tracks = x as usize,
             "fuse" => tp.fuse_deg = x,
             "fusetracks" => tp.fuse_tracks = x > 0.0,
+            "twinstart" => tp.twin_start = x > 0.0,
             "dist" => tp.init.fitness.outline.distance = x,
             "cells" => tp.init.fitness.outline.cells = x as usize,
             "iso" => tp.init.fitness.outline.iso_sigmas = x,

@@ -456,7 +456,7 @@ fn track(ctx: &Context, a: &TrackArgs) -> Result<Outcome> {
     );
     line(
         &mut out,
-        "tracked frames",
+        "tracked frames (time summed over tracks)",
         format!(
             "{per_frame:.1} ms per frame ({:.0} evaluations per frame, {:.0} µs per evaluation)",
             rest_evals as f64 / rest.len().max(1) as f64,

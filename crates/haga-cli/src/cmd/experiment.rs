@@ -773,7 +773,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     );
     outln!(
         md,
-        "| group | sequence | view | frames | μ_seq L/R (°) | μ_seq raw (°) | σ_seq (°) | MPJPE (mm) | frames/s | evals/frame | reinit | flips | turned | floor (°) | mean pose (°) |{}",
+        "| group | sequence | view | frames | μ_seq L/R (°) | μ_seq raw (°) | σ_seq (°) | MPJPE (mm) | frames/s | evals/frame | reinit | flips | turned | twin | floor (°) | mean pose (°) |{}",
         if a.adapt {
             " δ RMS (°) | δ error (°) | true δ RMS (°) | fit cost before → after |"
         } else {
@@ -782,7 +782,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     );
     outln!(
         md,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|{}",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|{}",
         if a.adapt { "---|---|---|---|" } else { "" }
     );
     let mut rows = Vec::new();
@@ -812,7 +812,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 })
                 .collect::<Result<_>>()?;
             let (floor, mean_pose) = reference_errors(model, &seq.truth);
-            let mut per: Vec<[f64; 9]> = Vec::new();
+            let mut per: Vec<[f64; 10]> = Vec::new();
             let mut adaptations: Vec<haga::track::Adaptation> = Vec::new();
             // Per seed: δ RMS, δ error, true δ RMS, fit cost before, after.
             let mut offsets: Vec<[f64; 5]> = Vec::new();
@@ -879,6 +879,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                     reinit as f64,
                     flips as f64,
                     f64::from(u8::from(tracked.turned)),
+                    f64::from(u8::from(tracked.twin)),
                 ]);
                 eprintln!(
                     "{stem} view {yaw}° seed {seed}: μ_seq {:.2}° L/R, {:.2}° raw, {fps:.1} frames/s",
@@ -887,6 +888,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             }
             let col = |j: usize| per.iter().map(|r| r[j]).collect::<Vec<f64>>();
             let turned_starts = col(8).iter().sum::<f64>();
+            let twin_starts = col(9).iter().sum::<f64>();
             let mean = |j: usize| mean_std(&col(j)).0;
             let ocol = |j: usize| offsets.iter().map(|r| r[j]).collect::<Vec<f64>>();
             let omean = |j: usize| mean_std(&ocol(j)).0;
@@ -904,7 +906,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             };
             outln!(
                 md,
-                "| {group} | {stem} ({kind}) | {yaw}° | {} | {} | {} | {:.2} | {:.0} | {:.1} | {:.0} | {:.1} | {:.1} | {}/{} | {floor:.2} | {mean_pose:.2} |{adapt_cells}",
+                "| {group} | {stem} ({kind}) | {yaw}° | {} | {} | {} | {:.2} | {:.0} | {:.1} | {:.0} | {:.1} | {:.1} | {}/{} | {}/{} | {floor:.2} | {mean_pose:.2} |{adapt_cells}",
                 obs.len(),
                 pm(&col(0), 2),
                 pm(&col(1), 2),
@@ -915,6 +917,8 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 mean(6),
                 mean(7),
                 turned_starts,
+                per.len(),
+                twin_starts,
                 per.len()
             );
             rows.push(json!({
@@ -923,7 +927,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 "mu_seq_lr_deg": mean_std(&col(0)), "mu_seq_deg": mean_std(&col(1)),
                 "sigma_seq_lr_deg": mean(2), "mpjpe_mm": mean(3), "frames_per_second": mean(4),
                 "evaluations_per_frame": mean(5), "reinitialisations": mean(6), "flips": mean(7),
-                "turned_starts": turned_starts,
+                "turned_starts": turned_starts, "twin_starts": twin_starts,
                 "floor_deg": floor, "mean_pose_deg": mean_pose,
                 "per_seed": per.iter().map(|r| r.to_vec()).collect::<Vec<_>>(),
                 "adaptation": (a.adapt).then(|| json!({
@@ -944,7 +948,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": eff.temporal_prior,
             "passes": passes, "fuse_deg": fuse, "camera_distance": a.camera.camera_distance,
-            "turned_start": eff.turned_start, "tracks": tracks, "fuse_tracks": eff.fuse_tracks,
+            "turned_start": eff.turned_start, "twin_start": eff.twin_start, "tracks": tracks, "fuse_tracks": eff.fuse_tracks,
             "smoothing_sigma_frames": {"walking": sigma_walk, "running": sigma_run}, "init_budget": eff.init.budget,
             "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,

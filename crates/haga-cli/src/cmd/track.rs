@@ -147,6 +147,12 @@ pub struct SearchArgs {
     /// (default on, `--paper` off).
     #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
     pub turned_start: Option<bool>,
+    /// The first frame's estimate also competes over the probe frames with its depth twin
+    /// (the left–right mirrored pose turned to cast the same silhouette), which a 45° view
+    /// hardly tells apart from a silhouette but the motion over the probe frames can
+    /// (default on, `--paper` off).
+    #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
+    pub twin_start: Option<bool>,
     /// Independent tracks of the whole sequence, each from its own HAGA initialisation with
     /// all its passes; the one whose kept pass has the lowest summed cost is written (default
     /// 2, `--paper` 1; each further track costs as much again; not with `--adapt`).
@@ -183,6 +189,7 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p.passes = search.passes.unwrap_or(p.passes);
     p.fuse_deg = search.fuse_deg.unwrap_or(p.fuse_deg);
     p.turned_start = search.turned_start.unwrap_or(p.turned_start);
+    p.twin_start = search.twin_start.unwrap_or(p.twin_start);
     p.tracks = search.tracks.unwrap_or(p.tracks);
     p.fuse_tracks = search.fuse_tracks.unwrap_or(p.fuse_tracks);
     p
@@ -224,6 +231,8 @@ pub struct Tracked {
     /// Whether the first frame's estimate turned by 180° won the probe
     /// ([`haga::track::Probe::turned`]).
     pub turned: bool,
+    /// Whether the first frame's depth twin won the probe ([`haga::track::Probe::twin`]).
+    pub twin: bool,
     /// The summed cost of each independent track's kept pass
     /// ([`haga::track::MultiPass::track_costs`]).
     pub track_costs: Vec<f64>,
@@ -266,11 +275,19 @@ pub fn track_observations(
     mut next_observation: impl FnMut(usize) -> Result<haga::shape::Observation> + Send,
     mut each: impl FnMut(usize, &haga::shape::Observation) -> Result<()>,
 ) -> Result<Tracked> {
+    use rayon::prelude::*;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let passes = params.passes.max(1) * params.tracks.max(1);
+    let tracks = params.tracks.max(1);
+    let passes = params.passes.max(1) * tracks;
     let bar = crate::progress::bar((count * passes) as u64, "tracking");
     let start = std::time::Instant::now();
-    let mut frames = Vec::with_capacity(count);
+    // Every independent track on its own random stream (track 0 on the seed's), all drawn
+    // up front: the tracks then step through the frames side by side, in parallel, and give
+    // exactly what the library's `track_passes` gives.
+    let seeds = haga::track::track_seeds(&params, &mut rng);
+    let mut streams: Vec<Xoshiro256PlusPlus> = std::iter::once(rng)
+        .chain(seeds.into_iter().map(haga::track::track_stream))
+        .collect();
     let mut kept: Vec<haga::shape::Observation> = Vec::new();
     let mut keep = |obs: haga::shape::Observation| {
         if passes > 1 {
@@ -282,16 +299,23 @@ pub fn track_observations(
     let first = (0..probe)
         .map(&mut next_observation)
         .collect::<Result<Vec<_>>>()?;
-    let haga::track::Probe {
-        mut tracker,
-        frames: probed,
-        turned,
-    } = probe_hypotheses(model, &params, &first, &mut rng).context("tracking the first frames")?;
-    for (k, (obs, r)) in first.into_iter().zip(probed).enumerate() {
+    let probes = streams
+        .par_iter_mut()
+        .map(|stream| probe_hypotheses(model, &params, &first, stream))
+        .collect::<Result<Vec<_>, _>>()
+        .context("tracking the first frames")?;
+    let mut trackers = Vec::with_capacity(tracks);
+    let mut frames: Vec<Vec<haga::track::FrameResult>> = Vec::with_capacity(tracks);
+    let mut turned = Vec::with_capacity(tracks);
+    for p in probes {
+        trackers.push(p.tracker);
+        frames.push(p.frames);
+        turned.push((p.turned, p.twin));
+    }
+    for (k, obs) in first.into_iter().enumerate() {
         each(k, &obs)?;
         keep(obs);
-        frames.push(r);
-        bar.inc(1);
+        bar.inc(tracks as u64);
     }
     // The next frame's observation is prepared while this one is tracked (in order, so a
     // stateful source such as a running background model sees the frames one by one).
@@ -301,22 +325,43 @@ pub fn track_observations(
             .take()
             .with_context(|| format!("no observation for frame {}", k + 1))??;
         let (r, next) = rayon::join(
-            || tracker.step(&obs, &mut rng),
+            || {
+                trackers
+                    .par_iter_mut()
+                    .zip(streams.par_iter_mut())
+                    .map(|(t, stream)| t.step(&obs, stream))
+                    .collect::<Result<Vec<_>, _>>()
+            },
             || (k + 1 < count).then(|| next_observation(k + 1)),
         );
         pending = next;
         let r = r.with_context(|| format!("tracking frame {}", k + 1))?;
         each(k, &obs)?;
         keep(obs);
-        frames.push(r);
-        bar.inc(1);
+        for (f, r) in frames.iter_mut().zip(r) {
+            f.push(r);
+        }
+        bar.inc(tracks as u64);
     }
-    let mut multi =
-        haga::track::further_passes(model, &params, &kept, frames, &mut rng, |_| bar.inc(1))
-            .context("tracking the further passes")?;
-    multi.turned = turned;
-    let multi = haga::track::further_tracks(model, &params, &kept, multi, &mut rng, |_| bar.inc(1))
-        .context("tracking the further independent tracks")?;
+    drop(trackers);
+    let kept = kept;
+    let runs = frames
+        .into_par_iter()
+        .zip(streams.par_iter_mut())
+        .zip(turned)
+        .map(|((first, stream), (turned, twin))| {
+            haga::track::further_passes(model, &params, &kept, first, stream, |_| bar.inc(1)).map(
+                |mut m| {
+                    m.turned = turned;
+                    m.twin = twin;
+                    m
+                },
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .context("tracking the further passes")?;
+    let multi = haga::track::combine_tracks(model, &params, &kept, runs)
+        .context("combining the independent tracks")?;
     bar.finish_and_clear();
     Ok(Tracked {
         frames: multi.frames,
@@ -324,6 +369,7 @@ pub fn track_observations(
         chosen: multi.chosen,
         fused: multi.fused,
         turned: multi.turned,
+        twin: multi.twin,
         track_costs: multi.track_costs,
         chosen_track: multi.chosen_track,
         track_fused: multi.track_fused,
@@ -366,6 +412,7 @@ pub fn track_adapted_observations(
         chosen: 0,
         fused: 0,
         turned: r.turned,
+        twin: r.twin,
         track_costs: Vec::new(),
         chosen_track: 0,
         track_fused: 0,
@@ -439,6 +486,7 @@ pub fn write_track_outputs(
         "chosen_pass": tracked.chosen,
         "fused_frames": tracked.fused,
         "turned_start": tracked.turned,
+        "twin_start": tracked.twin,
         "tracks": tracked.track_costs.len().max(1),
         "track_costs": tracked.track_costs,
         "chosen_track": tracked.chosen_track,
@@ -675,6 +723,13 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         outln!(
             text,
             "the first frame's estimate turned by 180° tracked the first {} better, and went on (turned_start in summary.json)",
+            super::counted(params.probe_len(tracked.frames.len()), "frame", "frames")
+        );
+    }
+    if tracked.twin {
+        outln!(
+            text,
+            "the first frame's depth twin tracked the first {} better, and went on (twin_start in summary.json)",
             super::counted(params.probe_len(tracked.frames.len()), "frame", "frames")
         );
     }

@@ -206,6 +206,8 @@ pub struct AdaptedTrack {
     /// Whether the first pass went on from the first estimate turned by 180°
     /// ([`TrackParams::turned_start`]).
     pub turned: bool,
+    /// Whether it went on from the first estimate's depth twin ([`TrackParams::twin_start`]).
+    pub twin: bool,
 }
 
 /// A frame the offset is fitted to: its observation and its tracked global rotation and
@@ -402,23 +404,20 @@ fn spread(n: usize, count: usize) -> Vec<usize> {
 
 /// Tracks a sequence with posture adaptation (see the module documentation). `progress` is
 /// called once per frame tracked, [`AdaptParams::work_frames`] times in all.
-pub fn track_adapted<R: Rng + ?Sized>(
+pub fn track_adapted<R: Rng + Send + ?Sized>(
     subspace: &MotionSubspace,
     track: &TrackParams,
     adapt: &AdaptParams,
     observations: &[Observation],
     rng: &mut R,
-    mut progress: impl FnMut(usize),
+    progress: impl Fn(usize) + Sync,
 ) -> Result<AdaptedTrack, EstimateError> {
     adapt.check()?;
     let dofs = adapt.dofs.select(&subspace.dof_names);
     let n = observations.len();
     let window = adapt.window.map_or(n, |w| w.min(n));
-    let mut done = 0usize;
-    let mut tick = |_: usize| {
-        progress(done);
-        done += 1;
-    };
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let tick = |_: usize| progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed));
     let mut offset = vec![0.0; dofs.len()];
     let mut steps = Vec::new();
     let mut model = subspace.clone();
@@ -429,8 +428,8 @@ pub fn track_adapted<R: Rng + ?Sized>(
         tracks: 1,
         ..track.clone()
     };
-    let first = track_passes(&model, &single, &observations[..last], rng, &mut tick)?;
-    let turned = first.turned;
+    let first = track_passes(&model, &single, &observations[..last], rng, tick)?;
+    let (turned, twin) = (first.turned, first.twin);
     let mut frames = first.frames;
     for pass in 0..adapt.passes {
         let start = std::time::Instant::now();
@@ -495,6 +494,7 @@ pub fn track_adapted<R: Rng + ?Sized>(
         },
         subspace: model,
         turned,
+        twin,
     })
 }
 
@@ -641,9 +641,12 @@ mod tests {
         };
         let run = || {
             let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
-            let mut calls = 0;
-            let r = track_adapted(&sub, &tp, &ap, &obs, &mut rng, |_| calls += 1).unwrap();
-            (r, calls)
+            let calls = std::sync::atomic::AtomicUsize::new(0);
+            let r = track_adapted(&sub, &tp, &ap, &obs, &mut rng, |_| {
+                calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            })
+            .unwrap();
+            (r, calls.into_inner())
         };
         let (a, calls) = run();
         assert_eq!(a.frames.len(), 10);

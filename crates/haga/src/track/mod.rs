@@ -33,12 +33,16 @@
 //!   Table 4, with 3 generations per frame instead of 6); on frames where the passes agree
 //!   (`fuse_deg`, default 5° of mean joint-angle difference) their states are averaged
 //!   (3.49° → 3.42°).
-//! * **Independent tracks** (`tracks`, default 2; [`further_tracks`]): the whole of the
+//! * **Independent tracks** (`tracks`, default 2; [`combine_tracks`]): the whole of the
 //!   above runs again from its own HAGA initialisation, on its own random stream, and the
 //!   track whose kept pass has the lower summed cost is returned. The summed cost over the
 //!   sequence tells a track that started in a poor basin from a good one where no single
 //!   frame can (README, Tracking: 3.54° → 3.29° over 54 runs on trials outside Table 4, at
-//!   twice the evaluations). Track 0 is bit-identical to a single track's.
+//!   twice the evaluations). The further tracks' random streams are seeded from the
+//!   caller's RNG before track 0 draws from it ([`track_seeds`]), so the tracks run side by
+//!   side on the threads (a track alone keeps a thread busy only while its own candidates
+//!   last; two fill the gaps of each other's fork–join steps) and give the same result in
+//!   any order or thread count.
 //!   Where another track agrees with the returned one on a frame (within `fuse_deg`), the
 //!   frame gets the mean of their states (`fuse_tracks`, default on), as the passes are
 //!   fused; this changes no choice (README, Tracking: 3.29° → 3.25° over the same runs).
@@ -57,12 +61,20 @@
 //!   turned by 180° are both tracked over `probe_frames` frames and the one with the lower
 //!   summed cost is kept. The turned hypothesis draws on its own random stream (seeded from
 //!   the first frame's cost), so where it loses the track is bit-identical to one without it.
+//! * **Twin start** (`twin_start`, default on; [`probe_hypotheses`]): likewise the first
+//!   frame's depth twin (the left–right mirrored pose turned to cast the same silhouette,
+//!   [`Twins`]) is tracked over the probe frames, on its own stream, and goes on when its
+//!   summed cost is the lowest. At 45° HAGA's first frame lands in the twin's basin on a
+//!   third of the seeds (07_02: 4 of 12 single tracks, yaw 76–85° off), and the per-frame
+//!   flip test rarely leaves it once the track has settled there. Over the probe frames the
+//!   summed cost often, not always, prefers the true basin (README, Tracking: 3.63° → 3.40°
+//!   over 90 held-out runs, paired: the same tracks with and without the twin start).
 //! * **Left–right flips**: each frame the depth twin of the estimate ([`Twins`]) is scored
 //!   too and taken only when its cost is lower by more than `flip_margin` (relative), so
 //!   temporal consistency wins ties; flips are counted.
-//! * **Parallelism**: the candidates of one generation are evaluated in parallel (rayon);
-//!   every random number is drawn before, on the caller's RNG, so results do not depend on
-//!   the thread count.
+//! * **Parallelism**: the independent tracks run concurrently, and the candidates of one
+//!   generation are evaluated in parallel (rayon); every random number is drawn before, on
+//!   the track's own RNG, so results do not depend on the thread count.
 //! * **Stopping early**: a candidate's exact cost matters only below a threshold — an
 //!   offspring only if it can replace its parent or join the μ best seen so far, a scanned
 //!   training pose only if it beats the prediction, the recombinant only if it beats the best
@@ -144,6 +156,10 @@ pub struct TrackParams {
     /// 180° about the vertical, over the `probe_frames` (beyond the paper; see the module
     /// documentation).
     pub turned_start: bool,
+    /// Whether each hypothesis also competes against the depth twin of its first-frame
+    /// estimate (the left–right mirrored pose turned to cast the same silhouette), over the
+    /// `probe_frames` (beyond the paper; see the module documentation).
+    pub twin_start: bool,
     /// Tracking passes over the sequence (beyond the paper; 1 is the paper's single forward
     /// pass). Pass `k ≥ 1` runs in the opposite direction of pass `k − 1`, started from that
     /// pass's last estimate; the pass with the lowest summed cost is kept ([`track_passes`]).
@@ -157,7 +173,7 @@ pub struct TrackParams {
     /// from its own HAGA initialisation and random stream, with all its passes; the one whose
     /// kept pass has the lowest summed cost is returned (1: one track).
     pub tracks: usize,
-    /// Fusion across the independent tracks (beyond the paper; [`further_tracks`]): on each
+    /// Fusion across the independent tracks (beyond the paper; [`combine_tracks`]): on each
     /// frame where another track's (fused) joint angles lie within `fuse_deg` of the
     /// returned track's, the frame's state becomes the mean of those tracks' states, as the
     /// passes are fused. It changes no choice of pass or track.
@@ -192,6 +208,7 @@ impl Default for TrackParams {
             hypotheses: 1,
             probe_frames: 10,
             turned_start: true,
+            twin_start: true,
             passes: 2,
             fuse_deg: 5.0,
             tracks: 2,
@@ -224,6 +241,7 @@ impl TrackParams {
             passes: 1,
             fuse_deg: 0.0,
             turned_start: false,
+            twin_start: false,
             tracks: 1,
             fuse_tracks: false,
             reinit_factor: f64::INFINITY,
@@ -235,7 +253,7 @@ impl TrackParams {
     /// Frames of a sequence of `n` over which hypotheses compete (0 with one hypothesis and
     /// no turned start).
     pub fn probe_len(&self, n: usize) -> usize {
-        if self.hypotheses > 1 || self.turned_start {
+        if self.hypotheses > 1 || self.turned_start || self.twin_start {
             self.probe_frames.min(n)
         } else {
             0
@@ -315,12 +333,12 @@ pub struct Tracker<'a> {
 }
 
 /// Tracks a whole sequence of observations: [`track_passes`]'s frames.
-pub fn track_sequence<R: Rng + ?Sized>(
+pub fn track_sequence<R: Rng + Send + ?Sized>(
     subspace: &MotionSubspace,
     params: &TrackParams,
     observations: &[Observation],
     rng: &mut R,
-    progress: impl FnMut(usize),
+    progress: impl Fn(usize) + Sync,
 ) -> Result<Vec<FrameResult>, EstimateError> {
     Ok(track_passes(subspace, params, observations, rng, progress)?.frames)
 }
@@ -368,6 +386,9 @@ pub struct MultiPass {
     /// Whether pass 0 went on from the first-frame estimate turned by 180°
     /// ([`TrackParams::turned_start`]; [`further_passes`] leaves it false).
     pub turned: bool,
+    /// Whether pass 0 went on from the depth twin of the first-frame estimate
+    /// ([`TrackParams::twin_start`]; [`further_passes`] leaves it false).
+    pub twin: bool,
     /// The summed cost of each independent track's kept pass, in the order run
     /// ([`TrackParams::tracks`]; one entry with a single track).
     pub track_costs: Vec<f64>,
@@ -407,43 +428,94 @@ impl MultiPass {
 /// (README, Tracking). A fused frame's cost is evaluated afresh (one evaluation, counted);
 /// its flags stay the kept pass's.
 ///
-/// With `params.tracks > 1` the whole of this runs that many times, each further track on
-/// its own random stream, and the track whose kept pass has the lowest summed cost is
-/// returned ([`further_tracks`]). `progress` is called once per frame of every pass of
-/// every track (`tracks × passes × frames` times).
-pub fn track_passes<R: Rng + ?Sized>(
+/// With `params.tracks > 1` the whole of this runs that many times, concurrently, each
+/// further track on its own random stream ([`track_seeds`], drawn from `rng` first), and
+/// the track whose kept pass has the lowest summed cost is returned ([`combine_tracks`]).
+/// `progress` is called once per frame of every pass of every track (`tracks × passes ×
+/// frames` times), possibly from several threads.
+pub fn track_passes<R: Rng + Send + ?Sized>(
     subspace: &MotionSubspace,
     params: &TrackParams,
     observations: &[Observation],
     rng: &mut R,
-    mut progress: impl FnMut(usize),
+    progress: impl Fn(usize) + Sync,
 ) -> Result<MultiPass, EstimateError> {
     params.check()?;
-    let first = track_one(subspace, params, observations, rng, &mut progress)?;
-    further_tracks(subspace, params, observations, first, rng, progress)
+    let seeds = track_seeds(params, rng);
+    let (zero, rest) = rayon::join(
+        || track_one(subspace, params, observations, rng, &mut |i| progress(i)),
+        || {
+            seeds
+                .par_iter()
+                .map(|&seed| {
+                    let mut stream = track_stream(seed);
+                    track_one(subspace, params, observations, &mut stream, &mut |i| {
+                        progress(i)
+                    })
+                })
+                .collect::<Result<Vec<_>, _>>()
+        },
+    );
+    let tracks = std::iter::once(zero).chain(rest?.into_iter().map(Ok));
+    combine_tracks(
+        subspace,
+        params,
+        observations,
+        tracks.collect::<Result<_, _>>()?,
+    )
 }
 
-/// One track of [`track_passes`]: the probe, pass 0 and the further passes.
-fn track_one<R: Rng + ?Sized>(
+/// The seeds of the random streams of tracks 1 … `params.tracks − 1` ([`track_stream`]),
+/// drawn from `rng` before track 0 starts on it, so that every track's draws are fixed
+/// whichever order or thread the tracks run in (none with one track: `rng` is then
+/// untouched).
+pub fn track_seeds<R: Rng + ?Sized>(params: &TrackParams, rng: &mut R) -> Vec<u64> {
+    (1..params.tracks.max(1))
+        .map(|k| rng.next_u64() ^ TRACK_STREAM ^ k as u64)
+        .collect()
+}
+
+/// The random stream of a further independent track, from its [`track_seeds`] seed.
+pub fn track_stream(seed: u64) -> rand_xoshiro::Xoshiro256PlusPlus {
+    rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed)
+}
+
+/// Pass 0 of one track: the probe ([`probe_hypotheses`]) and the forward pass from the
+/// probe's winner; also whether it went on from the turned start and from the twin start.
+fn first_pass<R: Rng + ?Sized>(
     subspace: &MotionSubspace,
     params: &TrackParams,
     observations: &[Observation],
     rng: &mut R,
-    mut progress: &mut dyn FnMut(usize),
-) -> Result<MultiPass, EstimateError> {
+    progress: &mut dyn FnMut(usize),
+) -> Result<(Vec<FrameResult>, bool, bool), EstimateError> {
     let probe = params.probe_len(observations.len());
     let Probe {
         mut tracker,
         frames: mut first,
         turned,
+        twin,
     } = probe_hypotheses(subspace, params, &observations[..probe], rng)?;
-    (0..probe).for_each(&mut progress);
+    (0..probe).for_each(&mut *progress);
     for (i, obs) in observations.iter().enumerate().skip(probe) {
         first.push(tracker.step(obs, rng)?);
         progress(i);
     }
+    Ok((first, turned, twin))
+}
+
+/// One whole track of [`track_passes`]: pass 0 and the further passes.
+fn track_one<R: Rng + ?Sized>(
+    subspace: &MotionSubspace,
+    params: &TrackParams,
+    observations: &[Observation],
+    rng: &mut R,
+    progress: &mut dyn FnMut(usize),
+) -> Result<MultiPass, EstimateError> {
+    let (first, turned, twin) = first_pass(subspace, params, observations, rng, progress)?;
     let mut multi = further_passes(subspace, params, observations, first, rng, progress)?;
     multi.turned = turned;
+    multi.twin = twin;
     Ok(multi)
 }
 
@@ -507,40 +579,39 @@ pub fn further_passes<R: Rng + ?Sized>(
         chosen,
         fused,
         turned: false,
+        twin: false,
         track_costs: vec![kept],
         chosen_track: 0,
         track_fused: 0,
     })
 }
 
-/// Tracks 1 … `params.tracks − 1` of [`track_passes`], given track 0 (`first`, e.g. tracked
-/// while the observations were still arriving): each runs the whole of [`track_passes`]
-/// with one track, on its own random stream seeded from `rng`; the track whose kept pass
-/// has the lowest summed cost is returned (the earlier one on ties), with every track's
-/// evaluations and time counted on its frames. With one track `first` comes back unchanged
-/// and `rng` is not used. `progress` is called once per frame of every pass of every
-/// further track.
-pub fn further_tracks<R: Rng + ?Sized>(
+/// The last step of [`track_passes`]: of the independent `tracks` (each a whole
+/// [`further_passes`] result, track 0 first), the one whose kept pass has the lowest summed
+/// cost is returned (the earlier one on ties), fused with the others where they agree
+/// ([`TrackParams::fuse_tracks`]), with every track's evaluations and time counted on its
+/// frames (tracks that ran concurrently overlap in time, so a frame's milliseconds then add
+/// up to more than the wall-clock time). A single track comes back as it is.
+pub fn combine_tracks(
     subspace: &MotionSubspace,
     params: &TrackParams,
     observations: &[Observation],
-    first: MultiPass,
-    rng: &mut R,
-    mut progress: impl FnMut(usize),
+    tracks: Vec<MultiPass>,
 ) -> Result<MultiPass, EstimateError> {
     params.check()?;
-    let mut best = first;
+    let mut tracks = tracks.into_iter();
+    let Some(mut best) = tracks.next() else {
+        return Err(EstimateError::Optim(OptimError::InvalidParameter(
+            "no track to combine".into(),
+        )));
+    };
     let mut costs = vec![best.kept_cost()];
     let mut others: Vec<Vec<FrameResult>> = Vec::new();
-    for k in 1..params.tracks {
-        let mut stream = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(
-            rng.next_u64() ^ TRACK_STREAM ^ k as u64,
-        );
-        let run = track_one(subspace, params, observations, &mut stream, &mut progress)?;
+    for (k, run) in tracks.enumerate() {
         costs.push(run.kept_cost());
         if run.kept_cost() < best.kept_cost() {
             others.push(std::mem::replace(&mut best, run).frames);
-            best.chosen_track = k;
+            best.chosen_track = k + 1;
         } else {
             others.push(run.frames);
         }
@@ -652,12 +723,13 @@ pub fn probe_hypotheses<'a, R: Rng + ?Sized>(
             tracker: trackers.swap_remove(0),
             frames: Vec::new(),
             turned: false,
+            twin: false,
         });
     };
     for (t, r) in trackers.iter_mut().zip(results.iter_mut()) {
         r.push(t.step(first, rng)?);
     }
-    probe_started(trackers, results, params.turned_start, observations, rng)
+    probe_started(trackers, results, params, observations, rng)
 }
 
 /// The rest of [`probe_hypotheses`] once each tracker has tracked the first of
@@ -666,7 +738,7 @@ pub fn probe_hypotheses<'a, R: Rng + ?Sized>(
 fn probe_started<'a, R: Rng + ?Sized>(
     mut trackers: Vec<Tracker<'a>>,
     mut results: Vec<Vec<FrameResult>>,
-    turned_start: bool,
+    params: &TrackParams,
     observations: &[Observation],
     rng: &mut R,
 ) -> Result<Probe<'a>, EstimateError> {
@@ -676,12 +748,13 @@ fn probe_started<'a, R: Rng + ?Sized>(
             tracker: trackers.swap_remove(0),
             frames: std::mem::take(&mut results[0]),
             turned: false,
+            twin: false,
         });
     };
-    // The turned hypotheses, each with its own random stream so that the others' draws are
-    // those of a probe without them.
+    // The turned hypotheses, then the depth twins, each with its own random stream so that
+    // the others' draws are those of a probe without them.
     let mut turned = Vec::new();
-    if turned_start {
+    if params.turned_start {
         for (t, r) in trackers.iter().zip(&results) {
             let e = &r[0].estimate;
             let mut own =
@@ -691,6 +764,20 @@ fn probe_started<'a, R: Rng + ?Sized>(
                 [e.heading[0] + 180.0, e.heading[1], e.heading[2]],
                 &e.coords,
             );
+            let mut f = h.step(first, &mut own)?;
+            f.reinit = true;
+            turned.push((h, own, vec![f]));
+        }
+    }
+    let turned_count = turned.len();
+    if params.twin_start {
+        for (t, r) in trackers.iter().zip(&results) {
+            let e = &r[0].estimate;
+            let mut own =
+                rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(e.cost.to_bits() ^ TWIN_STREAM);
+            let mut h = t.clone();
+            let x = h.twin_state(&Tracker::state_of(e));
+            h.set_state([x[0], x[1], x[2]], &x[3..]);
             let mut f = h.step(first, &mut own)?;
             f.reinit = true;
             turned.push((h, own, vec![f]));
@@ -717,7 +804,8 @@ fn probe_started<'a, R: Rng + ?Sized>(
     Ok(Probe {
         tracker: trackers.swap_remove(best),
         frames: out,
-        turned: best >= k,
+        turned: best >= k && best < k + turned_count,
+        twin: best >= k + turned_count,
     })
 }
 
@@ -730,10 +818,14 @@ pub struct Probe<'a> {
     pub frames: Vec<FrameResult>,
     /// Whether the winner started from a first-frame estimate turned by 180°.
     pub turned: bool,
+    /// Whether the winner started from the depth twin of a first-frame estimate.
+    pub twin: bool,
 }
 
 /// Mixed into the seed of a turned hypothesis's random stream.
 const TURNED_STREAM: u64 = 0x7475_726e_6564;
+/// Mixed into the seed of a depth-twin hypothesis's random stream.
+const TWIN_STREAM: u64 = 0x7477_696e_7374;
 /// Mixed into the seeds of the further independent tracks (ASCII "track").
 const TRACK_STREAM: u64 = 0x74_7261_636b;
 
@@ -1366,8 +1458,12 @@ mod tests {
         let single = track_sequence(&sub, &p, &obs, &mut rng, |_| {}).unwrap();
         p.hypotheses = 3;
         p.probe_frames = 2;
-        let mut calls = 0;
-        let multi = track_sequence(&sub, &p, &obs, &mut rng, |_| calls += 1).unwrap();
+        let calls = std::sync::atomic::AtomicUsize::new(0);
+        let multi = track_sequence(&sub, &p, &obs, &mut rng, |_| {
+            calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        })
+        .unwrap();
+        let calls = calls.into_inner();
         assert_eq!((single.len(), multi.len(), calls), (4, 4, 4));
         // The first frame's evaluations include all three initialisations.
         assert_eq!(
@@ -1375,6 +1471,78 @@ mod tests {
             3 * single[0].estimate.evaluations
         );
         assert!(multi.iter().all(|f| f.estimate.cost.is_finite()));
+    }
+
+    #[test]
+    fn the_twin_start_keeps_the_cheaper_of_a_start_and_its_depth_twin() {
+        // At 45°, start at the depth twin of the true first pose, so that the twin
+        // hypothesis starts at (the subspace's nearest pose to) the truth. Which basin sums
+        // lower over the probe is the fitness's call (on these frames of the training walk
+        // it is the start's); the mechanism must keep the cheaper, leave a probe it loses
+        // bit-identical to one without it, and count its work.
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let (s, m, sub) = crate::test_support::walking_07_01(&mut rng);
+        let view = crate::render::silhouette::ViewParams {
+            yaw_deg: 45.0,
+            ..Default::default()
+        };
+        let seq = crate::synthetic::render_sequence(
+            &s,
+            &m,
+            &crate::synthetic::SequenceParams {
+                frames: Some(0..40),
+                view,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let obs: Vec<Observation> = seq
+            .masks
+            .iter()
+            .map(|k| Observation::from_mask(k, &crate::shape::ObserveParams::default()).unwrap())
+            .collect();
+        let truth = &seq.truth_camera[0];
+        let h = crate::optim::pose::heading_of_root(truth.root_rotation);
+        let mut x = h.to_vec();
+        x.extend(sub.project(&truth.joints));
+        let with = TrackParams {
+            turned_start: false,
+            twin_start: true,
+            ..quick_params()
+        };
+        let without = TrackParams {
+            twin_start: false,
+            ..with.clone()
+        };
+        let total = |p: &Probe| p.frames.iter().map(|f| f.estimate.cost).sum::<f64>();
+        let run = |params: &TrackParams, start: &[f64]| {
+            let mut r = rng.clone();
+            let mut t = Tracker::new(&sub, params.clone()).unwrap();
+            t.set_state([start[0], start[1], start[2]], &start[3..]);
+            let first = t.step(&obs[0], &mut r).unwrap();
+            let own = first.estimate.evaluations;
+            let p = probe_started(vec![t], vec![vec![first]], params, &obs[..10], &mut r).unwrap();
+            (p, own)
+        };
+        let probe_twin = Tracker::new(&sub, with.clone()).unwrap().twin_state(&x);
+        let off = wrap_deg(probe_twin[0] - h[0]).abs();
+        assert!(off > 45.0, "the twin is only {off:.1}° off in yaw");
+        for start in [&probe_twin, &x] {
+            let (a, own) = run(&without, start);
+            let (b, _) = run(&with, start);
+            assert!(!a.twin && !b.turned);
+            assert!(total(&b) <= total(&a));
+            let same = a
+                .frames
+                .iter()
+                .zip(&b.frames)
+                .all(|(p, q)| p.estimate.coords == q.estimate.coords);
+            assert_eq!(same, !b.twin, "the twin went on: {}", b.twin);
+            // Both hypotheses' work is on the first frame; the kept one starts a segment.
+            assert!(b.frames[0].estimate.evaluations > own);
+            assert!(b.frames[0].estimate.evaluations > a.frames[0].estimate.evaluations);
+        }
+        assert!(!TrackParams::paper().twin_start);
     }
 
     #[test]
@@ -1389,8 +1557,13 @@ mod tests {
         t.set_state([h[0] + 180.0, h[1], h[2]], &sub.project(&truth.joints));
         let first = t.step(&obs[0], &mut rng).unwrap();
         let own = first.estimate.evaluations;
-        let probe = probe_started(vec![t], vec![vec![first]], true, &obs, &mut rng).unwrap();
-        assert!(probe.turned);
+        let params = TrackParams {
+            turned_start: true,
+            twin_start: false,
+            ..quick_params()
+        };
+        let probe = probe_started(vec![t], vec![vec![first]], &params, &obs, &mut rng).unwrap();
+        assert!(probe.turned && !probe.twin);
         assert_eq!(probe.frames.len(), obs.len());
         let yaw_error = wrap_deg(probe.frames[0].estimate.heading[0] - h[0]).abs();
         assert!(
@@ -1410,8 +1583,13 @@ mod tests {
         p.passes = 3;
         // Unfused, the frames are the kept pass's (fusion: the next test).
         p.fuse_deg = 0.0;
-        let mut calls = vec![0usize; obs.len()];
-        let multi = track_passes(&sub, &p, &obs, &mut rng, |i| calls[i] += 1).unwrap();
+        let calls: Vec<std::sync::atomic::AtomicUsize> =
+            obs.iter().map(|_| Default::default()).collect();
+        let multi = track_passes(&sub, &p, &obs, &mut rng, |i| {
+            calls[i].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        })
+        .unwrap();
+        let calls: Vec<usize> = calls.into_iter().map(|c| c.into_inner()).collect();
         assert_eq!(multi.frames.len(), obs.len());
         assert!(
             calls.iter().all(|&c| c == 3),
@@ -1569,12 +1747,32 @@ mod tests {
         assert_eq!((one.track_costs.len(), one.chosen_track), (1, 0));
         assert_eq!(one.track_costs[0], one.kept_cost());
         p.tracks = 3;
-        let mut calls = 0usize;
-        let three = track_passes(&sub, &p, &obs, &mut r2, |_| calls += 1).unwrap();
-        assert_eq!(calls, 3 * p.passes * obs.len());
+        let calls = std::sync::atomic::AtomicUsize::new(0);
+        let three = track_passes(&sub, &p, &obs, &mut r2, |_| {
+            calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        })
+        .unwrap();
+        assert_eq!(calls.into_inner(), 3 * p.passes * obs.len());
         assert_eq!(three.track_costs.len(), 3);
-        // Track 0 is the single track, bit for bit; the returned one is the cheapest.
-        assert_eq!(three.track_costs[0].to_bits(), one.kept_cost().to_bits());
+        // Each track is a single track on its own stream, bit for bit: track 0 on the
+        // caller's RNG once the others' seeds are drawn from it, the others on theirs.
+        let mut r0 = rng.clone();
+        let seeds = track_seeds(&p, &mut r0);
+        assert_eq!(seeds.len(), 2);
+        let single = TrackParams {
+            tracks: 1,
+            ..p.clone()
+        };
+        let zero = track_passes(&sub, &single, &obs, &mut r0, |_| {}).unwrap();
+        assert_eq!(three.track_costs[0].to_bits(), zero.kept_cost().to_bits());
+        for (k, &seed) in seeds.iter().enumerate() {
+            let own = track_passes(&sub, &single, &obs, &mut track_stream(seed), |_| {}).unwrap();
+            assert_eq!(
+                three.track_costs[k + 1].to_bits(),
+                own.kept_cost().to_bits()
+            );
+        }
+        // The returned one is the cheapest.
         let best = three
             .track_costs
             .iter()
@@ -1598,6 +1796,18 @@ mod tests {
         let mut r3 = rng.clone();
         let again = track_passes(&sub, &p, &obs, &mut r3, |_| {}).unwrap();
         assert_eq!(again.track_costs, three.track_costs);
+        // On one thread the tracks run one after the other, with the same result.
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let mut r4 = rng.clone();
+        let serial = pool.install(|| track_passes(&sub, &p, &obs, &mut r4, |_| {}).unwrap());
+        assert_eq!(serial.track_costs, three.track_costs);
+        let coords = |m: &MultiPass| -> Vec<Vec<f64>> {
+            m.frames.iter().map(|f| f.estimate.coords.clone()).collect()
+        };
+        assert_eq!(coords(&serial), coords(&three));
     }
 
     #[test]
