@@ -95,23 +95,20 @@ fn estimate_track_and_eval_work_end_to_end() {
         track(d, "frames", out, &probed(h, &[])).success();
     }
     assert!(evals("h3") > evals("h1") + 2.0 * 600.0 / 10.0);
-    // The turned start (on by default) tracks a second hypothesis over the probe frames;
-    // off, it costs nothing and is recorded as not taken.
-    track(d, "frames", "to", &probed("1", &["--turned-start", "off"])).success();
-    assert!(evals("to") < evals("h1"));
-    assert_eq!(summary("to")["turned_start"], false);
-    assert!(summary("h1")["turned_start"].is_boolean());
-    track(d, "frames", "bad", &["--turned-start", "sideways"])
-        .code(2)
-        .stderr(predicate::str::contains("--turned-start"));
-    // So does the twin start (the first estimate's depth twin).
-    track(d, "frames", "tw", &probed("1", &["--twin-start", "off"])).success();
-    assert!(evals("tw") < evals("h1"));
-    assert_eq!(summary("tw")["twin_start"], false);
-    assert!(summary("h1")["twin_start"].is_boolean());
-    track(d, "frames", "bad", &["--twin-start", "mirrored"])
-        .code(2)
-        .stderr(predicate::str::contains("--twin-start"));
+    // The turned and the twin start (both on by default) each track another hypothesis over
+    // the probe frames; off, each costs nothing and is recorded as not taken.
+    for (flag, key, out) in [
+        ("--turned-start", "turned_start", "to"),
+        ("--twin-start", "twin_start", "tw"),
+    ] {
+        track(d, "frames", out, &probed("1", &[flag, "off"])).success();
+        assert!(evals(out) < evals("h1"), "{flag}");
+        assert_eq!(summary(out)[key], false);
+        assert!(summary("h1")[key].is_boolean());
+        track(d, "frames", "bad", &[flag, "sideways"])
+            .code(2)
+            .stderr(predicate::str::contains(flag));
+    }
     // Independent tracks: two by default (the "h1" run), whose kept passes' summed costs are
     // recorded, the cheaper one written and both tracks' work counted; one on request.
     track(d, "frames", "one", &probed("1", &["--tracks", "1"]))

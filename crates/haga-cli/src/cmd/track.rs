@@ -306,11 +306,11 @@ pub fn track_observations(
         .context("tracking the first frames")?;
     let mut trackers = Vec::with_capacity(tracks);
     let mut frames: Vec<Vec<haga::track::FrameResult>> = Vec::with_capacity(tracks);
-    let mut turned = Vec::with_capacity(tracks);
+    let mut starts = Vec::with_capacity(tracks);
     for p in probes {
         trackers.push(p.tracker);
         frames.push(p.frames);
-        turned.push((p.turned, p.twin));
+        starts.push((p.turned, p.twin));
     }
     for (k, obs) in first.into_iter().enumerate() {
         each(k, &obs)?;
@@ -343,12 +343,10 @@ pub fn track_observations(
         }
         bar.inc(tracks as u64);
     }
-    drop(trackers);
-    let kept = kept;
     let runs = frames
         .into_par_iter()
         .zip(streams.par_iter_mut())
-        .zip(turned)
+        .zip(starts)
         .map(|((first, stream), (turned, twin))| {
             haga::track::further_passes(model, &params, &kept, first, stream, |_| bar.inc(1)).map(
                 |mut m| {

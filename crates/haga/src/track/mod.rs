@@ -753,45 +753,32 @@ fn probe_started<'a, R: Rng + ?Sized>(
     };
     // The turned hypotheses, then the depth twins, each with its own random stream so that
     // the others' draws are those of a probe without them.
-    let mut turned = Vec::new();
+    let mut alternatives = Vec::new();
     if params.turned_start {
         for (t, r) in trackers.iter().zip(&results) {
             let e = &r[0].estimate;
-            let mut own =
-                rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(e.cost.to_bits() ^ TURNED_STREAM);
-            let mut h = t.clone();
-            h.set_state(
-                [e.heading[0] + 180.0, e.heading[1], e.heading[2]],
-                &e.coords,
-            );
-            let mut f = h.step(first, &mut own)?;
-            f.reinit = true;
-            turned.push((h, own, vec![f]));
+            let mut x = Tracker::state_of(e);
+            x[0] += 180.0;
+            alternatives.push(alternative_start(t, e, &x, TURNED_STREAM, first)?);
         }
     }
-    let turned_count = turned.len();
+    let turned_count = alternatives.len();
     if params.twin_start {
         for (t, r) in trackers.iter().zip(&results) {
             let e = &r[0].estimate;
-            let mut own =
-                rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(e.cost.to_bits() ^ TWIN_STREAM);
-            let mut h = t.clone();
-            let x = h.twin_state(&Tracker::state_of(e));
-            h.set_state([x[0], x[1], x[2]], &x[3..]);
-            let mut f = h.step(first, &mut own)?;
-            f.reinit = true;
-            turned.push((h, own, vec![f]));
+            let x = t.twin_state(&Tracker::state_of(e));
+            alternatives.push(alternative_start(t, e, &x, TWIN_STREAM, first)?);
         }
     }
     for obs in rest {
         for (t, r) in trackers.iter_mut().zip(results.iter_mut()) {
             r.push(t.step(obs, rng)?);
         }
-        for (h, own, r) in &mut turned {
+        for (h, own, r) in &mut alternatives {
             r.push(h.step(obs, own)?);
         }
     }
-    for (h, _, r) in turned {
+    for (h, _, r) in alternatives {
         trackers.push(h);
         results.push(r);
     }
@@ -807,6 +794,32 @@ fn probe_started<'a, R: Rng + ?Sized>(
         turned: best >= k && best < k + turned_count,
         twin: best >= k + turned_count,
     })
+}
+
+/// A hypothesis of the probe that starts elsewhere than the tracker `t` whose first-frame
+/// estimate is `e`: a copy of `t` set to the state `x`, stepped on the `first` observation
+/// on its own random stream (seeded from `e`'s cost and `salt`, so that the other
+/// hypotheses' draws are those of a probe without it); its result starts a segment.
+fn alternative_start<'a>(
+    t: &Tracker<'a>,
+    e: &Estimate,
+    x: &[f64],
+    salt: u64,
+    first: &Observation,
+) -> Result<
+    (
+        Tracker<'a>,
+        rand_xoshiro::Xoshiro256PlusPlus,
+        Vec<FrameResult>,
+    ),
+    EstimateError,
+> {
+    let mut own = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(e.cost.to_bits() ^ salt);
+    let mut h = t.clone();
+    h.set_state([x[0], x[1], x[2]], &x[3..]);
+    let mut f = h.step(first, &mut own)?;
+    f.reinit = true;
+    Ok((h, own, vec![f]))
 }
 
 /// What [`probe_hypotheses`] keeps.
@@ -1423,9 +1436,18 @@ mod tests {
         rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
         frames: std::ops::Range<usize>,
     ) -> (MotionSubspace, Vec<Observation>, crate::synthetic::Sequence) {
+        walk_sequence_at(rng, frames, Default::default())
+    }
+
+    fn walk_sequence_at(
+        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+        frames: std::ops::Range<usize>,
+        view: crate::render::silhouette::ViewParams,
+    ) -> (MotionSubspace, Vec<Observation>, crate::synthetic::Sequence) {
         let (s, m, sub) = crate::test_support::walking_07_01(rng);
         let params = crate::synthetic::SequenceParams {
             frames: Some(frames),
+            view,
             ..Default::default()
         };
         let seq = crate::synthetic::render_sequence(&s, &m, &params).unwrap();
@@ -1481,26 +1503,11 @@ mod tests {
         // it is the start's); the mechanism must keep the cheaper, leave a probe it loses
         // bit-identical to one without it, and count its work.
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
-        let (s, m, sub) = crate::test_support::walking_07_01(&mut rng);
         let view = crate::render::silhouette::ViewParams {
             yaw_deg: 45.0,
             ..Default::default()
         };
-        let seq = crate::synthetic::render_sequence(
-            &s,
-            &m,
-            &crate::synthetic::SequenceParams {
-                frames: Some(0..40),
-                view,
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        let obs: Vec<Observation> = seq
-            .masks
-            .iter()
-            .map(|k| Observation::from_mask(k, &crate::shape::ObserveParams::default()).unwrap())
-            .collect();
+        let (sub, obs, seq) = walk_sequence_at(&mut rng, 0..40, view);
         let truth = &seq.truth_camera[0];
         let h = crate::optim::pose::heading_of_root(truth.root_rotation);
         let mut x = h.to_vec();
