@@ -4,7 +4,8 @@
 //!
 //! Run: `cargo run --release -p haga --example track_demo -- 35.asf 35_01.amc [key=value …]`
 //! with keys (see the code for all) lambda, mu, gens, iters, shrink, step, gstep, pstep
-//! (pitch and roll steps), ystep (yaw step), momentum, mprior, scan, wide, budget, restarts,
+//! (pitch and roll steps), ystep (yaw step), momentum, mprior, scan (the scan's spacing in
+//! degrees, 0: off), wide, budget, restarts,
 //! tilt, cmaes, noise, yaw, seed, flip, reinit, fuse (the passes' fusion threshold), dist
 //! (the fitness's camera distance in body heights, 0: orthographic), cells and iso (the
 //! outline grid and iso level),
@@ -48,7 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "shrink" => tp.shrink = x,
             "wide" => tp.wide_fraction = x,
             "mprior" => tp.motion_prior = x,
-            "scan" => tp.scan_every = x as usize,
+            "scan" => tp.scan_spacing_deg = x,
             "widef" => tp.wide_factor = x,
             "step" => tp.coord_step = x,
             "gstep" => tp.global_step_deg = [x / 2.0, x, x / 2.0],

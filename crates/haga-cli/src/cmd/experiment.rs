@@ -724,7 +724,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     let mut md = String::new();
     outln!(
         md,
-        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{} ({} pass{}{}, temporal prior {}{}), smoothed over σ = {:.2} / {:.2} frames (walking / running); walking model from {} (m = {}), running model from {} (m = {}).{}\n",
+        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{} ({} pass{}{}, temporal prior {}{}), smoothed over σ = {:.2} / {:.2} frames (walking / running); walking model from {} (m = {}, {} training poses scanned), running model from {} (m = {}, {} scanned).{}\n",
         a.every,
         haga::mocap::CMU_FRAME_RATE / a.every as f64,
         a.noise,
@@ -763,8 +763,10 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         sigma_run,
         trial_names(walk_trials),
         walk.dim(),
+        haga::track::scan_poses(&walk, eff.scan_spacing_deg).len(),
         trial_names(run_trials),
         run.dim(),
+        haga::track::scan_poses(&run, eff.scan_spacing_deg).len(),
         if multi {
             " Same-subject rows are left out: their test trials are training trials here."
         } else {
@@ -950,7 +952,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             "passes": passes, "fuse_deg": fuse, "camera_distance": a.camera.camera_distance,
             "turned_start": eff.turned_start, "twin_start": eff.twin_start, "tracks": tracks, "fuse_tracks": eff.fuse_tracks,
             "smoothing_sigma_frames": {"walking": sigma_walk, "running": sigma_run}, "init_budget": eff.init.budget,
-            "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "models": a.models, "walk_trials": trial_list(walk_trials),
+            "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "scan_spacing_deg": eff.scan_spacing_deg, "scan_poses": {"walking": haga::track::scan_poses(&walk, eff.scan_spacing_deg).len(), "running": haga::track::scan_poses(&run, eff.scan_spacing_deg).len()}, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,
         }),
     )?;

@@ -163,6 +163,13 @@ pub struct SearchArgs {
     /// track's that agrees with it (default on, `--paper` off).
     #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
     pub fuse_tracks: Option<bool>,
+    /// Training poses are scored at the predicted heading every frame, so that a drifted
+    /// track can jump back: the model's training frames' farthest points, until every
+    /// training pose lies within this many degrees (Euclidean norm of the joint-angle
+    /// difference) of a scanned one; about 20 poses for one trial, more for varied training
+    /// sets (0: off; default 22, `--paper` 0).
+    #[arg(long, value_name = "DEG")]
+    pub scan_spacing: Option<f64>,
 }
 
 /// `--tracks N > 1` asked for together with `--adapt` (adaptation runs one track) is an error.
@@ -192,6 +199,7 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p.twin_start = search.twin_start.unwrap_or(p.twin_start);
     p.tracks = search.tracks.unwrap_or(p.tracks);
     p.fuse_tracks = search.fuse_tracks.unwrap_or(p.fuse_tracks);
+    p.scan_spacing_deg = search.scan_spacing.unwrap_or(p.scan_spacing_deg);
     p
 }
 

@@ -21,6 +21,13 @@
 //! Beyond the paper (all parameters):
 //! * **Prediction**: the search is centred on `x_t + momentum·(x_t − x_{t−1})` (0 gives the
 //!   paper's random walk).
+//! * **Training-pose scan** (`scan_spacing_deg`, default 22°; [`scan_poses`]): each frame
+//!   also scores training poses at the predicted heading and searches around the best of
+//!   them and the prediction, so a drifted track can jump back. The poses are the training
+//!   frames' farthest points (chosen once per subspace) until every training frame lies
+//!   within the spacing of one: about 20 for 07_01 or 09_02, about 80 for the two-subject
+//!   walking model. Until session 14 it was every 8th training frame (40 poses from 07_01,
+//!   about 300 from the two-subject walking model).
 //! * **Temporal prior** (`temporal_prior`, default 0.5): candidates — scanned training
 //!   poses included — are selected by their cost plus `temporal_prior ×` their mean squared
 //!   distance from the prediction in step-length units (a Gaussian dynamics prior in MAP
@@ -124,9 +131,13 @@ pub struct TrackParams {
     /// training frame to the one a sequence frame later, times this factor (0: none; then
     /// `momentum` applies to the coordinates too).
     pub motion_prior: f64,
-    /// Each frame, also score every `scan_every`-th training pose at the predicted heading and
-    /// search around the best of those and the prediction (0: off, the paper).
-    pub scan_every: usize,
+    /// Each frame, also score training poses at the predicted heading and search around the
+    /// best of those and the prediction (0: off, the paper). The poses are chosen once per
+    /// subspace by farthest-point sampling of the training coordinates ([`scan_poses`])
+    /// until every training pose lies within this distance (degrees, the Euclidean norm of
+    /// the joint-angle difference) of a scanned one, so they cover the motion at the same
+    /// spacing however long or varied the training set is.
+    pub scan_spacing_deg: f64,
     /// Scale of the coordinates' step lengths (× their RMS per-frame change).
     pub coord_step: f64,
     /// Step lengths of yaw, pitch and roll in degrees per 1/30 s.
@@ -191,7 +202,7 @@ impl Default for TrackParams {
             wide_fraction: 0.0,
             wide_factor: 3.0,
             motion_prior: 1.0,
-            scan_every: 8,
+            scan_spacing_deg: 22.0,
             coord_step: 1.0,
             global_step_deg: [3.0, 1.5, 1.5],
             frame_rate: 30.0,
@@ -234,7 +245,7 @@ impl TrackParams {
             },
             momentum: 0.0,
             motion_prior: 0.0,
-            scan_every: 0,
+            scan_spacing_deg: 0.0,
             iterations: 1,
             generations: 6,
             temporal_prior: 0.0,
@@ -286,6 +297,9 @@ impl TrackParams {
         if !(self.temporal_prior >= 0.0 && self.temporal_prior.is_finite()) {
             return bad("the temporal prior's weight must be finite and not negative");
         }
+        if !(self.scan_spacing_deg >= 0.0 && self.scan_spacing_deg.is_finite()) {
+            return bad("the scan's spacing must be finite and not negative (0: off)");
+        }
         if self.passes == 0 {
             return bad("tracking needs at least one pass");
         }
@@ -330,6 +344,7 @@ pub struct Tracker<'a> {
     frames_ahead: usize,
     prediction: Option<Vec<f64>>,
     reversed: bool,
+    scan: Vec<Vec<f64>>,
 }
 
 /// Tracks a whole sequence of observations: [`track_passes`]'s frames.
@@ -854,6 +869,71 @@ fn count_work(frames: &mut [FrameResult], others: &[Vec<FrameResult>]) {
     }
 }
 
+/// The training frames whose poses the tracker scans each frame
+/// ([`TrackParams::scan_spacing_deg`]), by farthest-point sampling of the training
+/// coordinates, in the order chosen: the first is the frame nearest the mean pose (the
+/// origin of the coordinates), each next one the frame farthest from all chosen so far
+/// (ties to the earlier frame), until every training frame lies within `spacing_deg` of a
+/// chosen one. Distances are Euclidean in the coordinates, which is the distance of the
+/// reconstructed joint vectors in degrees, since `U_m` is orthonormal. A spacing of 0 (or
+/// not a positive number) gives no poses: the scan is off.
+///
+/// Why not every n-th frame, as before session 14: a training trial repeats its gait cycle
+/// (07_01 holds about 2.4 cycles), so evenly spaced frames score nearly the same poses
+/// several times, and a model learned from many trials scanned hundreds of poses per
+/// frame (every 8th frame: 800–1,600 evaluations per frame with the two-subject models).
+/// Farthest points cover the motion once, at a spacing that does not depend on the
+/// training set's length. The default 22° gives 07_01 and 09_02 about 20 poses each, and
+/// the two-subject models of `experiment table4 --models multi-subject` about 80 and 40.
+///
+/// ```
+/// # use haga::mocap::{Motion, Skeleton};
+/// # use haga::subspace::{SubspaceParams, TrainingSet};
+/// # use rand::SeedableRng;
+/// # let d = haga::data::locate_data(None)?;
+/// # let s = Skeleton::from_asf_file(d.join("cmu/07.asf"))?;
+/// # let m = Motion::from_amc_file(d.join("cmu/07_01.amc"), &s)?;
+/// # let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+/// let sub = SubspaceParams::default().fit(&[TrainingSet::whole("07_01", &s, &m)], &mut rng)?;
+/// let coarse = haga::track::scan_poses(&sub, 40.0);
+/// let fine = haga::track::scan_poses(&sub, 20.0);
+/// assert!(!coarse.is_empty() && coarse.len() < fine.len());
+/// assert_eq!(fine[..coarse.len()], coarse[..]); // the same order, stopped later
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn scan_poses(subspace: &MotionSubspace, spacing_deg: f64) -> Vec<usize> {
+    let coords = &subspace.coords;
+    if coords.is_empty() || spacing_deg.is_nan() || spacing_deg <= 0.0 {
+        return Vec::new();
+    }
+    let dist2 =
+        |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum() };
+    let norm2 = |a: &[f64]| -> f64 { a.iter().map(|x| x * x).sum() };
+    let first = (0..coords.len())
+        .min_by(|&a, &b| norm2(&coords[a]).total_cmp(&norm2(&coords[b])))
+        .unwrap_or(0);
+    let mut chosen = vec![first];
+    // Each frame's squared distance to the nearest chosen frame.
+    let mut nearest: Vec<f64> = coords.iter().map(|c| dist2(c, &coords[first])).collect();
+    let limit = spacing_deg * spacing_deg;
+    loop {
+        let mut next = 0;
+        for (i, d) in nearest.iter().enumerate() {
+            if *d > nearest[next] {
+                next = i;
+            }
+        }
+        // Also ends on NaN coordinates.
+        if nearest[next].is_nan() || nearest[next] <= limit {
+            return chosen;
+        }
+        chosen.push(next);
+        for (d, c) in nearest.iter_mut().zip(coords) {
+            *d = d.min(dist2(c, &coords[next]));
+        }
+    }
+}
+
 /// Root-mean-square frame-to-frame change of each coordinate over consecutive training
 /// frames, and the training frame rate.
 fn coordinate_speed(subspace: &MotionSubspace) -> (Vec<f64>, f64) {
@@ -909,6 +989,7 @@ impl<'a> Tracker<'a> {
         let g = 30.0 / params.frame_rate;
         let mut step: Vec<f64> = params.global_step_deg.iter().map(|s| s * g).collect();
         step.extend(speed.iter().map(|v| params.coord_step * v * ratio));
+        let params_scan = params.scan_spacing_deg;
         Ok(Self {
             subspace,
             space: pose_space(subspace, &params.init),
@@ -922,6 +1003,10 @@ impl<'a> Tracker<'a> {
             frames_ahead: (ratio.round() as usize).max(1),
             prediction: None,
             reversed: false,
+            scan: scan_poses(subspace, params_scan)
+                .into_iter()
+                .map(|i| subspace.coords[i].clone())
+                .collect(),
         })
     }
 
@@ -1296,11 +1381,11 @@ impl<'a> Tracker<'a> {
         self.clamp(&mut centre);
         self.prediction = Some(centre.clone());
         let (mut cost, mut evals) = (f64::INFINITY, 0);
-        if p.scan_every > 0 {
+        if !self.scan.is_empty() {
             // Training poses at the predicted heading, to recover from a drifted track.
             // The centre first: a training pose matters only if it beats the centre.
             let mut states = vec![centre.clone()];
-            for c in self.subspace.coords.iter().step_by(p.scan_every) {
+            for c in &self.scan {
                 let mut x = centre[..3].to_vec();
                 x.extend_from_slice(c);
                 states.push(x);
@@ -1722,9 +1807,9 @@ mod tests {
                 fuse_tracks: false,
                 ..p.clone()
             },
-            6,
+            5,
         );
-        let fused = seeded_track(&sub, &obs, &p, 6);
+        let fused = seeded_track(&sub, &obs, &p, 5);
         assert_eq!(plain.track_fused, 0);
         // The same passes and tracks, the same choices: only the written frames move.
         assert_eq!(plain.passes, fused.passes);
@@ -1815,6 +1900,79 @@ mod tests {
             m.frames.iter().map(|f| f.estimate.coords.clone()).collect()
         };
         assert_eq!(coords(&serial), coords(&three));
+    }
+
+    #[test]
+    fn scan_poses_cover_the_motion_at_their_spacing_better_than_evenly_spaced_frames() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+        let (s, m, sub) = crate::test_support::walking_07_01(&mut rng);
+        let dist = |a: &[f64], b: &[f64]| -> f64 {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        // The covering radius: the largest distance of a training frame from the nearest
+        // scanned one (the worst pose the scan can offer a drifted track).
+        let radius = |set: &[usize]| {
+            sub.coords
+                .iter()
+                .map(|c| {
+                    set.iter()
+                        .map(|&i| dist(c, &sub.coords[i]))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .fold(0.0, f64::max)
+        };
+        let spacing = TrackParams::default().scan_spacing_deg;
+        let chosen = scan_poses(&sub, spacing);
+        let k = chosen.len();
+        assert!((10..=40).contains(&k), "{k} poses");
+        let mut distinct = chosen.clone();
+        distinct.sort_unstable();
+        distinct.dedup();
+        assert_eq!(distinct.len(), k);
+        assert!(radius(&chosen) <= spacing);
+        assert!(
+            radius(&chosen[..k - 1]) > spacing,
+            "one pose fewer would do"
+        );
+        // As many frames evenly spaced in time cover the motion worse.
+        let n = sub.coords.len();
+        let even: Vec<usize> = (0..n).step_by(n.div_ceil(k)).collect();
+        assert!(even.len() <= k);
+        assert!(
+            radius(&even) > spacing,
+            "evenly spaced {:.1}",
+            radius(&even)
+        );
+        assert!(scan_poses(&sub, 0.0).is_empty());
+        assert_eq!(scan_poses(&sub, 1e-9).len(), n);
+        // The same trial twice: the same poses are scanned (compared as joint vectors,
+        // since the components' signs may differ between the two fits).
+        let twice = crate::subspace::SubspaceParams::default()
+            .fit(
+                &[
+                    crate::subspace::TrainingSet::whole("a", &s, &m),
+                    crate::subspace::TrainingSet::whole("b", &s, &m),
+                ],
+                &mut rng,
+            )
+            .unwrap();
+        let poses = |sub: &MotionSubspace, set: Vec<usize>| -> Vec<Vec<f64>> {
+            set.into_iter()
+                .map(|i| sub.reconstruct(&sub.coords[i]))
+                .collect()
+        };
+        let (once, doubled) = (
+            poses(&sub, chosen),
+            poses(&twice, scan_poses(&twice, spacing)),
+        );
+        assert_eq!(once.len(), doubled.len());
+        for (a, b) in once.iter().zip(&doubled) {
+            assert!(crate::kinematics::joint_error_deg(a, b) < 1e-6);
+        }
     }
 
     #[test]

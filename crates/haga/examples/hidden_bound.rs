@@ -1,0 +1,103 @@
+//! Study for issue 9: how low can μ_seq go on another subject when the DOFs no silhouette
+//! shows (wrists, hands, fingers, thumbs: [`AdaptDofs::Visible`] leaves them out) must come
+//! from the model? For each test trial (every 4th frame, as Table 4) it prints the floor and
+//! μ_seq of two estimates whose visible DOFs are exactly the truth:
+//! * `mean`: hidden DOFs at the model's mean pose;
+//! * `floor`: hidden DOFs from the subspace's reconstruction of the truth (Eq. 1), i.e. the
+//!   part of the floor's error that sits in the hidden DOFs.
+//!
+//! Each is left–right resolved like `mu_seq_lr_deg` (the lower of the estimate and its
+//! mirror over the whole sequence). Errors are in degrees over all 56 joint DOFs.
+//!
+//! Run: `cargo run --release -p haga --example hidden_bound -- walk2.json 35.asf 35_01.amc 35_02.amc`
+use haga::kinematics::joint_error_deg;
+use haga::metrics::mean_std;
+use haga::mocap::{Mirror, Motion, Skeleton};
+use haga::subspace::MotionSubspace;
+use haga::track::AdaptDofs;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let d = haga::data::locate_data(None)?;
+    let [model, asf, amcs @ ..] = args.as_slice() else {
+        return Err("usage: hidden_bound MODEL.json TEST.asf TEST.amc [TEST.amc ...]".into());
+    };
+    let sub = MotionSubspace::load(model.as_ref())?;
+    let skel = Skeleton::from_asf_file(d.join("cmu").join(asf))?;
+    let mirror = Mirror::new(&skel)?;
+    let n = sub.dofs();
+    let visible = AdaptDofs::Visible.select(&sub.dof_names);
+    let hidden: Vec<usize> = (0..n).filter(|k| !visible.contains(k)).collect();
+    println!(
+        "{} hidden DOFs of {n}: {}",
+        hidden.len(),
+        hidden
+            .iter()
+            .map(|&k| sub.dof_names[k].as_str())
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    for amc in amcs {
+        let motion = Motion::from_amc_file(d.join("cmu").join(amc), &skel)?;
+        let truth: Vec<Vec<f64>> = motion
+            .frames
+            .iter()
+            .step_by(4)
+            .map(|p| p.joints.clone())
+            .collect();
+        let with_hidden = |t: &[f64], h: &[f64]| {
+            let mut e = t.to_vec();
+            for (&k, &v) in hidden.iter().zip(h) {
+                e[k] = v;
+            }
+            e
+        };
+        let lr = |est: &[Vec<f64>]| {
+            let raw: Vec<f64> = est
+                .iter()
+                .zip(&truth)
+                .map(|(e, t)| joint_error_deg(e, t))
+                .collect();
+            let mut buf = vec![0.0; n];
+            let mir: Vec<f64> = est
+                .iter()
+                .zip(&truth)
+                .map(|(e, t)| {
+                    mirror.mirror_joints_into(e, &mut buf);
+                    joint_error_deg(&buf, t)
+                })
+                .collect();
+            mean_std(&raw).0.min(mean_std(&mir).0)
+        };
+        let floor: Vec<Vec<f64>> = truth
+            .iter()
+            .map(|t| sub.reconstruct(&sub.project(t)))
+            .collect();
+        let mean_h = hid(&sub.mean, &hidden);
+        let est_mean: Vec<Vec<f64>> = truth.iter().map(|t| with_hidden(t, &mean_h)).collect();
+        let est_floor: Vec<Vec<f64>> = truth
+            .iter()
+            .zip(&floor)
+            .map(|(t, f)| with_hidden(t, &hid(f, &hidden)))
+            .collect();
+        println!(
+            "{amc}: floor {:.2}; visible DOFs = truth, hidden DOFs from the floor pose {:.2}, at the model's mean {:.2}",
+            lr(&floor),
+            lr(&est_floor),
+            lr(&est_mean)
+        );
+        let tm: Vec<f64> = hidden
+            .iter()
+            .map(|&k| truth.iter().map(|t| t[k]).sum::<f64>() / truth.len() as f64)
+            .collect();
+        for ((&k, a), b) in hidden.iter().zip(&tm).zip(&mean_h) {
+            print!("{}={:.0}/{:.0} ", sub.dof_names[k], a, b);
+        }
+        println!("(truth mean / model mean)");
+    }
+    Ok(())
+}
+
+fn hid(v: &[f64], hidden: &[usize]) -> Vec<f64> {
+    hidden.iter().map(|&k| v[k]).collect()
+}
