@@ -3,7 +3,8 @@
 //!
 //! Run: `cargo run --release -p haga --example landscape_debug -- NOISE [COST]` with COST
 //! `paper` (default), `symmetric` or `assignment`; `CELLS`, `ISO` and `DIST` change the
-//! outline's grid, iso level and camera distance.
+//! outline's grid, iso level and camera distance, `POINTS` the number of points of both
+//! shapes, `ROUTER` the shape contexts' outer radial edge, `ANGULAR` and `RADIAL` their bins.
 use haga::mocap::{Motion, Skeleton};
 use haga::shape::landscape::{LandscapeParams, landscape};
 use haga::subspace::{SubspaceParams, TrainingSet};
@@ -37,6 +38,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Some(v) = env("DIST") {
         params.fitness.outline.distance = v;
+    }
+    // Shape-context variants: POINTS (both shapes), ROUTER (outer radial edge).
+    if let Some(v) = env("POINTS") {
+        params.fitness.outline.points = v as usize;
+    }
+    if let Some(v) = env("ROUTER") {
+        params.fitness.context.r_outer = v;
+    }
+    if let Some(v) = env("ANGULAR") {
+        params.fitness.context.angular = v as usize;
+    }
+    if let Some(v) = env("RADIAL") {
+        params.fitness.context.radial = v as usize;
     }
     let t = std::time::Instant::now();
     let r = landscape(&skel, &walk, &sub, &params)?;

@@ -106,7 +106,13 @@ pub fn landscape(
         let mask = renderer.render(&pose, &cam)?;
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed ^ f as u64);
         let mask = add_noise(&mask, noise, &mut rng);
-        let obs = Observation::from_mask(&mask, &ObserveParams::default())?;
+        // The observation described as the fitness describes its outlines.
+        let observe = ObserveParams {
+            points: fitness.outline.points,
+            context: fitness.context,
+            ..ObserveParams::default()
+        };
+        let obs = Observation::from_mask(&mask, &observe)?;
         let fit = Fitness::new(subspace, &obs, fitness);
         let global = cam.pose_in_view(&pose, &fk).root_rotation;
         let mut best = (f64::INFINITY, 0);
