@@ -135,6 +135,17 @@ fn estimate_track_and_eval_work_end_to_end() {
     track(d, "frames", "bad", &["--fuse-tracks", "maybe"])
         .code(2)
         .stderr(predicate::str::contains("--fuse-tracks"));
+    // The training-pose scan: on by default (its poses recorded), off at spacing 0, where
+    // each frame costs that many evaluations fewer per pass.
+    let scanned = s["scan_poses"].as_u64().unwrap();
+    assert!(scanned > 0);
+    assert_eq!(s["scan_spacing_deg"], 22.0);
+    track(d, "frames", "ns", &probed("1", &["--scan-spacing", "0"])).success();
+    assert_eq!(summary("ns")["scan_poses"], 0);
+    assert!(evals("ns") < evals("h1"));
+    track(d, "frames", "bad", &["--scan-spacing=-3"])
+        .code(2)
+        .stderr(predicate::str::contains("spacing"));
     track(d, "frames", "bad", &["--tracks", "0"])
         .code(2)
         .stderr(predicate::str::contains("track"));

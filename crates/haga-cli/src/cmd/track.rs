@@ -640,6 +640,8 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         "paper_mode": args.paper,
         "smoothing_sigma_frames": sigma,
         "camera_distance_body_heights": params.init.fitness.outline.distance,
+        "scan_spacing_deg": params.scan_spacing_deg,
+        "scan_poses": haga::track::scan_poses(&model, params.scan_spacing_deg).len(),
     });
     let (mut tracked, used_model) = if args.adapt {
         let adapt = adapt_params(args.adapt_passes, args.adapt_window, args.adapt_dofs)?;
