@@ -470,7 +470,7 @@ fn track(ctx: &Context, a: &TrackArgs) -> Result<Outcome> {
     );
     line(
         &mut out,
-        "frames per second, tracked frames only",
+        "frames per second, tracked, summed time",
         format!("{:.1}", 1e3 / per_frame.max(1e-9)),
     );
     line(
