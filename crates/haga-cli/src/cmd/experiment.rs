@@ -721,6 +721,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     let passes = if a.adapt { 1 } else { eff.passes };
     let tracks = if a.adapt { 1 } else { eff.tracks };
     let fuse = if passes > 1 { eff.fuse_deg } else { 0.0 };
+    let scanned = [&walk, &run].map(|m| haga::track::scan_poses(m, eff.scan_spacing_deg).len());
     let mut md = String::new();
     outln!(
         md,
@@ -763,10 +764,10 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         sigma_run,
         trial_names(walk_trials),
         walk.dim(),
-        haga::track::scan_poses(&walk, eff.scan_spacing_deg).len(),
+        scanned[0],
         trial_names(run_trials),
         run.dim(),
-        haga::track::scan_poses(&run, eff.scan_spacing_deg).len(),
+        scanned[1],
         if multi {
             " Same-subject rows are left out: their test trials are training trials here."
         } else {
@@ -952,7 +953,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             "passes": passes, "fuse_deg": fuse, "camera_distance": a.camera.camera_distance,
             "turned_start": eff.turned_start, "twin_start": eff.twin_start, "tracks": tracks, "fuse_tracks": eff.fuse_tracks,
             "smoothing_sigma_frames": {"walking": sigma_walk, "running": sigma_run}, "init_budget": eff.init.budget,
-            "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "scan_spacing_deg": eff.scan_spacing_deg, "scan_poses": {"walking": haga::track::scan_poses(&walk, eff.scan_spacing_deg).len(), "running": haga::track::scan_poses(&run, eff.scan_spacing_deg).len()}, "models": a.models, "walk_trials": trial_list(walk_trials),
+            "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "scan_spacing_deg": eff.scan_spacing_deg, "scan_poses": {"walking": scanned[0], "running": scanned[1]}, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,
         }),
     )?;

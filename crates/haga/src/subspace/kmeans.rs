@@ -44,7 +44,8 @@ pub struct KMeans {
     pub inertia: f64,
 }
 
-fn dist2(a: &[f64], b: &[f64]) -> f64 {
+/// Squared Euclidean distance of two vectors of the same length.
+pub(crate) fn dist2(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
 }
 

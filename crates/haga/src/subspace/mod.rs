@@ -14,6 +14,7 @@
 //! reproducible). Angles are degrees. The SVD is nalgebra's.
 
 mod kmeans;
+pub(crate) use kmeans::dist2;
 mod model;
 
 pub use kmeans::{KMeans, KMeansParams};

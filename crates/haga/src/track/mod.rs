@@ -344,7 +344,8 @@ pub struct Tracker<'a> {
     frames_ahead: usize,
     prediction: Option<Vec<f64>>,
     reversed: bool,
-    scan: Vec<Vec<f64>>,
+    /// The training frames scanned each frame ([`scan_poses`]).
+    scan: Vec<usize>,
 }
 
 /// Tracks a whole sequence of observations: [`track_passes`]'s frames.
@@ -906,11 +907,10 @@ pub fn scan_poses(subspace: &MotionSubspace, spacing_deg: f64) -> Vec<usize> {
     if coords.is_empty() || spacing_deg.is_nan() || spacing_deg <= 0.0 {
         return Vec::new();
     }
-    let dist2 =
-        |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum() };
-    let norm2 = |a: &[f64]| -> f64 { a.iter().map(|x| x * x).sum() };
+    let dist2 = crate::subspace::dist2;
+    let origin = vec![0.0; subspace.dim()];
     let first = (0..coords.len())
-        .min_by(|&a, &b| norm2(&coords[a]).total_cmp(&norm2(&coords[b])))
+        .min_by(|&a, &b| dist2(&coords[a], &origin).total_cmp(&dist2(&coords[b], &origin)))
         .unwrap_or(0);
     let mut chosen = vec![first];
     // Each frame's squared distance to the nearest chosen frame.
@@ -989,7 +989,7 @@ impl<'a> Tracker<'a> {
         let g = 30.0 / params.frame_rate;
         let mut step: Vec<f64> = params.global_step_deg.iter().map(|s| s * g).collect();
         step.extend(speed.iter().map(|v| params.coord_step * v * ratio));
-        let params_scan = params.scan_spacing_deg;
+        let scan = scan_poses(subspace, params.scan_spacing_deg);
         Ok(Self {
             subspace,
             space: pose_space(subspace, &params.init),
@@ -1003,10 +1003,7 @@ impl<'a> Tracker<'a> {
             frames_ahead: (ratio.round() as usize).max(1),
             prediction: None,
             reversed: false,
-            scan: scan_poses(subspace, params_scan)
-                .into_iter()
-                .map(|i| subspace.coords[i].clone())
-                .collect(),
+            scan,
         })
     }
 
@@ -1385,9 +1382,9 @@ impl<'a> Tracker<'a> {
             // Training poses at the predicted heading, to recover from a drifted track.
             // The centre first: a training pose matters only if it beats the centre.
             let mut states = vec![centre.clone()];
-            for c in &self.scan {
+            for &i in &self.scan {
                 let mut x = centre[..3].to_vec();
-                x.extend_from_slice(c);
+                x.extend_from_slice(&self.subspace.coords[i]);
                 states.push(x);
             }
             let penalties: Vec<f64> = states.iter().map(|x| self.penalty(x)).collect();
