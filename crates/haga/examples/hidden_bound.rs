@@ -10,9 +10,8 @@
 //! mirror over the whole sequence). Errors are in degrees over all 56 joint DOFs.
 //!
 //! Run: `cargo run --release -p haga --example hidden_bound -- walk2.json 35.asf 35_01.amc 35_02.amc`
-use haga::kinematics::joint_error_deg;
-use haga::metrics::mean_std;
-use haga::mocap::{Mirror, Motion, Skeleton};
+use haga::metrics::evaluate;
+use haga::mocap::{Motion, Pose, Skeleton};
 use haga::subspace::MotionSubspace;
 use haga::track::AdaptDofs;
 
@@ -24,7 +23,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let sub = MotionSubspace::load(model.as_ref())?;
     let skel = Skeleton::from_asf_file(d.join("cmu").join(asf))?;
-    let mirror = Mirror::new(&skel)?;
     let n = sub.dofs();
     let visible = AdaptDofs::Visible.select(&sub.dof_names);
     let hidden: Vec<usize> = (0..n).filter(|k| !visible.contains(k)).collect();
@@ -39,56 +37,39 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     for amc in amcs {
         let motion = Motion::from_amc_file(d.join("cmu").join(amc), &skel)?;
-        let truth: Vec<Vec<f64>> = motion
-            .frames
-            .iter()
-            .step_by(4)
-            .map(|p| p.joints.clone())
-            .collect();
-        let with_hidden = |t: &[f64], h: &[f64]| {
-            let mut e = t.to_vec();
+        let truth: Vec<Pose> = motion.frames.iter().step_by(4).cloned().collect();
+        // The truth with its hidden DOFs set by `h` (its root kept: μ_seq ignores it).
+        let with_hidden = |t: &Pose, h: &[f64]| {
+            let mut e = t.clone();
             for (&k, &v) in hidden.iter().zip(h) {
-                e[k] = v;
+                e.joints[k] = v;
             }
             e
         };
-        let lr = |est: &[Vec<f64>]| {
-            let raw: Vec<f64> = est
-                .iter()
-                .zip(&truth)
-                .map(|(e, t)| joint_error_deg(e, t))
-                .collect();
-            let mut buf = vec![0.0; n];
-            let mir: Vec<f64> = est
-                .iter()
-                .zip(&truth)
-                .map(|(e, t)| {
-                    mirror.mirror_joints_into(e, &mut buf);
-                    joint_error_deg(&buf, t)
-                })
-                .collect();
-            mean_std(&raw).0.min(mean_std(&mir).0)
-        };
-        let floor: Vec<Vec<f64>> = truth
+        let lr = |est: &[Pose]| evaluate(&skel, &truth, est).map(|r| r.mu_seq_lr_deg);
+        let floor: Vec<Pose> = truth
             .iter()
-            .map(|t| sub.reconstruct(&sub.project(t)))
+            .map(|t| Pose {
+                joints: sub.reconstruct(&sub.project(&t.joints)),
+                ..t.clone()
+            })
             .collect();
         let mean_h = hid(&sub.mean, &hidden);
-        let est_mean: Vec<Vec<f64>> = truth.iter().map(|t| with_hidden(t, &mean_h)).collect();
-        let est_floor: Vec<Vec<f64>> = truth
+        let est_mean: Vec<Pose> = truth.iter().map(|t| with_hidden(t, &mean_h)).collect();
+        let est_floor: Vec<Pose> = truth
             .iter()
             .zip(&floor)
-            .map(|(t, f)| with_hidden(t, &hid(f, &hidden)))
+            .map(|(t, f)| with_hidden(t, &hid(&f.joints, &hidden)))
             .collect();
         println!(
             "{amc}: floor {:.2}; visible DOFs = truth, hidden DOFs from the floor pose {:.2}, at the model's mean {:.2}",
-            lr(&floor),
-            lr(&est_floor),
-            lr(&est_mean)
+            lr(&floor)?,
+            lr(&est_floor)?,
+            lr(&est_mean)?
         );
         let tm: Vec<f64> = hidden
             .iter()
-            .map(|&k| truth.iter().map(|t| t[k]).sum::<f64>() / truth.len() as f64)
+            .map(|&k| truth.iter().map(|t| t.joints[k]).sum::<f64>() / truth.len() as f64)
             .collect();
         for ((&k, a), b) in hidden.iter().zip(&tm).zip(&mean_h) {
             print!("{}={:.0}/{:.0} ", sub.dof_names[k], a, b);
