@@ -146,6 +146,30 @@ fn estimate_track_and_eval_work_end_to_end() {
     track(d, "frames", "bad", &["--scan-spacing=-3"])
         .code(2)
         .stderr(predicate::str::contains("spacing"));
+    // Left–right relabelling: on by default (its switch cost and count recorded, one CSV
+    // column per frame), off on request with the same tracks; a negative cost is an error.
+    let csv_mirrored = |out: &str| -> usize {
+        let text = std::fs::read_to_string(d.join(out).join("track.csv")).unwrap();
+        let mut lines = text.lines();
+        assert!(lines.next().unwrap().ends_with(",reinit,flipped,mirrored"));
+        lines.filter(|l| l.ends_with(",1")).count()
+    };
+    assert_eq!(s["relabel_switch_deg"], 2.0);
+    let relabelled = s["relabelled_frames"].as_u64().unwrap() as usize;
+    assert_eq!(csv_mirrored("h1"), relabelled);
+    track(d, "frames", "nr", &probed("1", &["--no-relabel"])).success();
+    let nr = summary("nr");
+    assert!(nr["relabel_switch_deg"].is_null());
+    assert_eq!(
+        (nr["relabelled_frames"].as_u64(), csv_mirrored("nr")),
+        (Some(0), 0)
+    );
+    assert_eq!(nr["track_costs"], s["track_costs"]);
+    let amc = |out: &str| std::fs::read(d.join(out).join("track.amc")).unwrap();
+    assert_eq!(amc("nr") == amc("h1"), relabelled == 0);
+    track(d, "frames", "bad", &["--relabel-switch=-1"])
+        .code(2)
+        .stderr(predicate::str::contains("--relabel-switch"));
     track(d, "frames", "bad", &["--tracks", "0"])
         .code(2)
         .stderr(predicate::str::contains("track"));

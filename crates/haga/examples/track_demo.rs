@@ -18,6 +18,10 @@
 //! `MODEL=walk.json` loads a model file; `SMOOTH=σ` (frames) or `SMOOTH=auto` (the model's
 //! default width) smooths a multi-pass track; `adapt=P` (with `awin`, `aframes`, `abudget`,
 //! `astep`, `arange`, `aprior`, `aweight`, `adofs`, `acma`) tracks with posture adaptation.
+//! `SIDES=τ` relabels a multi-pass track for one left–right reading (τ per change of label,
+//! as `haga track --relabel-switch`; this example does not relabel otherwise), `BONES=1`
+//! prints the per-bone errors, `SKEL=35.asf` puts the fitness body on another skeleton's
+//! bone lengths (a study of proportions, not a way to track).
 
 use haga::metrics::{evaluate, reference_errors};
 use haga::mocap::{Motion, Skeleton};
@@ -136,6 +140,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     };
     let skel = Skeleton::from_asf_file(d.join("cmu").join(asf))?;
+    // SKEL=35.asf swaps the fitness body's skeleton (bone lengths) for another's.
+    let mut sub = sub;
+    if let Ok(other) = std::env::var("SKEL") {
+        sub.skeleton = Skeleton::from_asf_file(d.join("cmu").join(other))?;
+    }
     let test = Motion::from_amc_file(d.join("cmu").join(amc), &skel)?;
     let seq = render_sequence(&skel, &test, &sp)?;
     if let Some(ap) = ap {
@@ -204,9 +213,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             v => v.and_then(|v| v.parse().ok()).unwrap_or(0.0),
         };
         haga::track::smooth_track(&sub, &mut frames, sigma);
+        // SIDES=τ relabels the track for one left–right reading (τ per change of label).
+        if let Some(tau) = std::env::var("SIDES")
+            .ok()
+            .and_then(|v| v.parse::<f64>().ok())
+        {
+            let twins = haga::estimate::Twins::new(&sub.skeleton)?;
+            let n = haga::track::consistent_sides(&twins, &mut frames, tau);
+            eprintln!("sides: {n} frames relabelled");
+        }
         let est: Vec<_> = frames.iter().map(|f| f.estimate.pose()).collect();
         let rep = evaluate(&skel, &seq.truth_camera, &est)?;
         let (floor, mean) = reference_errors(&sub, &seq.truth);
+        // BONES=1 prints the per-bone mean errors (largest first).
+        if std::env::var_os("BONES").is_some() {
+            let mut b = rep.per_bone_deg.clone();
+            b.sort_by(|x, y| y.1.total_cmp(&x.1));
+            let v: Vec<String> = b.iter().map(|(n, e)| format!("{n} {e:.1}")).collect();
+            println!("bones: {}", v.join(", "));
+        }
         if std::env::var_os("FRAMES").is_some() {
             let mirror = haga::mocap::Mirror::new(&skel)?;
             for (k, f) in frames.iter().enumerate() {
@@ -328,6 +353,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "smoothed sigma {sigma}: mu {:.2} raw, {:.2} LR",
             rep.mu_seq_deg, rep.mu_seq_lr_deg
         );
+        if std::env::var_os("BONES").is_some() {
+            let mut b = rep.per_bone_deg.clone();
+            b.sort_by(|x, y| y.1.total_cmp(&x.1));
+            let v: Vec<String> = b.iter().map(|(n, e)| format!("{n} {e:.1}")).collect();
+            println!("bones: {}", v.join(", "));
+        }
     }
     let rep = evaluate(&skel, &seq.truth_camera, &est)?;
     let (floor, mean) = reference_errors(&sub, &seq.truth);

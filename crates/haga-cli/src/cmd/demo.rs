@@ -167,7 +167,8 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             },
         )
     })?;
-    haga::track::smooth_track(&model, &mut tracked.frames, sigma);
+    let relabel = super::track::RelabelArgs::default().switch(args.paper)?;
+    super::track::finish_track(&model, &mut tracked, sigma, relabel)?;
     write_overlays(
         &track_dir.join("overlays"),
         &model,
@@ -180,7 +181,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         &model,
         &tracked,
         seq.frame_rate,
-        json!({"seed": args.seed, "paper_mode": args.paper, "smoothing_sigma_frames": sigma}),
+        json!({"seed": args.seed, "paper_mode": args.paper, "smoothing_sigma_frames": sigma, "relabel_switch_deg": relabel}),
     )?;
     let (fps, evals, reinit, flips) = tracked.figures();
     outln!(

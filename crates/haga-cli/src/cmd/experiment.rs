@@ -135,6 +135,8 @@ pub struct Table4Args {
     #[arg(long)]
     smooth: Option<f64>,
     #[command(flatten)]
+    relabel: super::track::RelabelArgs,
+    #[command(flatten)]
     search: super::track::SearchArgs,
     #[command(flatten)]
     camera: super::CameraArgs,
@@ -709,6 +711,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     let run = learn(ctx, run_trials)?;
     let sigma_walk = super::track::smoothing(a.smooth, a.paper, rate, &walk)?;
     let sigma_run = super::track::smoothing(a.smooth, a.paper, rate, &run)?;
+    let relabel = a.relabel.switch(a.paper)?;
     check_tracks_with_adapt(&a.search, a.adapt)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let only: Option<Vec<String>> = a.only.as_ref().map(|s| {
@@ -815,7 +818,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 })
                 .collect::<Result<_>>()?;
             let (floor, mean_pose) = reference_errors(model, &seq.truth);
-            let mut per: Vec<[f64; 10]> = Vec::new();
+            let mut per: Vec<[f64; 11]> = Vec::new();
             let mut adaptations: Vec<haga::track::Adaptation> = Vec::new();
             // Per seed: δ RMS, δ error, true δ RMS, fit cost before, after.
             let mut offsets: Vec<[f64; 5]> = Vec::new();
@@ -848,7 +851,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                     })?;
                     (tracked, model.clone())
                 };
-                haga::track::smooth_track(&used, &mut tracked.frames, sigma);
+                super::track::finish_track(&used, &mut tracked, sigma, relabel)?;
                 let est = tracked.motion(seq.frame_rate);
                 let r = evaluate(&skel, &seq.truth_camera, &est.frames)?;
                 let (fps, evals, reinit, flips) = tracked.figures();
@@ -883,6 +886,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                     flips as f64,
                     f64::from(u8::from(tracked.turned)),
                     f64::from(u8::from(tracked.twin)),
+                    tracked.relabelled as f64,
                 ]);
                 eprintln!(
                     "{stem} view {yaw}° seed {seed}: μ_seq {:.2}° L/R, {:.2}° raw, {fps:.1} frames/s",
@@ -931,6 +935,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 "sigma_seq_lr_deg": mean(2), "mpjpe_mm": mean(3), "frames_per_second": mean(4),
                 "evaluations_per_frame": mean(5), "reinitialisations": mean(6), "flips": mean(7),
                 "turned_starts": turned_starts, "twin_starts": twin_starts,
+                "relabelled_frames": mean(10),
                 "floor_deg": floor, "mean_pose_deg": mean_pose,
                 "per_seed": per.iter().map(|r| r.to_vec()).collect::<Vec<_>>(),
                 "adaptation": (a.adapt).then(|| json!({
@@ -952,7 +957,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": eff.temporal_prior,
             "passes": passes, "fuse_deg": fuse, "camera_distance": a.camera.camera_distance,
             "turned_start": eff.turned_start, "twin_start": eff.twin_start, "tracks": tracks, "fuse_tracks": eff.fuse_tracks,
-            "smoothing_sigma_frames": {"walking": sigma_walk, "running": sigma_run}, "init_budget": eff.init.budget,
+            "smoothing_sigma_frames": {"walking": sigma_walk, "running": sigma_run}, "relabel_switch_deg": relabel, "init_budget": eff.init.budget,
             "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "scan_spacing_deg": eff.scan_spacing_deg, "scan_poses": {"walking": scanned[0], "running": scanned[1]}, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,
         }),

@@ -65,6 +65,8 @@ pub struct Args {
     #[arg(long)]
     smooth: Option<f64>,
     #[command(flatten)]
+    relabel: RelabelArgs,
+    #[command(flatten)]
     camera: super::CameraArgs,
     /// Per-sequence posture adaptation (beyond the paper): fit a constant joint-angle offset
     /// to the first `--adapt-window` frames' tracked poses, then track the whole sequence
@@ -203,12 +205,58 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p
 }
 
+/// The left–right relabelling of a finished track (`haga::track::sides`).
+#[derive(Debug, Clone, Copy, Default, clap::Args)]
+pub struct RelabelArgs {
+    /// Left–right relabelling after tracking: each frame is written as tracked or as its
+    /// depth twin (legs swapped, turned to cast the same silhouette), so that the whole
+    /// sequence takes one left–right reading; this is the cost of each change of label, in
+    /// degrees of mean joint-angle change (default 2; off with `--paper`).
+    #[arg(long)]
+    pub relabel_switch: Option<f64>,
+    /// Write every frame as tracked (no left–right relabelling).
+    #[arg(long)]
+    pub no_relabel: bool,
+}
+
+impl RelabelArgs {
+    /// The relabelling's switch cost, or `None` when it is off.
+    pub fn switch(&self, paper: bool) -> Result<Option<f64>> {
+        match self.relabel_switch {
+            Some(s) if !(s.is_finite() && s >= 0.0) => {
+                bail!("--relabel-switch must be a number of degrees ≥ 0, got {s}")
+            }
+            _ if self.no_relabel => Ok(None),
+            Some(s) => Ok(Some(s)),
+            None if paper => Ok(None),
+            None => Ok(Some(haga::track::sides::DEFAULT_SWITCH_DEG)),
+        }
+    }
+}
+
+/// Finishes a track: smooths it over `sigma` frames, then relabels it for one left–right
+/// reading when `relabel` gives a switch cost (`haga::track::sides`).
+pub fn finish_track(
+    model: &MotionSubspace,
+    tracked: &mut Tracked,
+    sigma: f64,
+    relabel: Option<f64>,
+) -> Result<()> {
+    haga::track::smooth_track(model, &mut tracked.frames, sigma);
+    if let Some(switch) = relabel {
+        let twins = haga::estimate::Twins::new(&model.skeleton)
+            .context("the model's skeleton has no left–right pairs to relabel")?;
+        tracked.relabelled = haga::track::consistent_sides(&twins, &mut tracked.frames, switch);
+    }
+    Ok(())
+}
+
 /// One frame's CSV row.
 fn csv_row(frame: usize, r: &FrameResult) -> String {
     let e = &r.estimate;
     let coords: Vec<String> = e.coords.iter().map(|c| format!("{c:.6}")).collect();
     format!(
-        "{},{:.6},{},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{}\n",
+        "{},{:.6},{},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{}\n",
         frame,
         e.cost,
         e.evaluations,
@@ -221,7 +269,8 @@ fn csv_row(frame: usize, r: &FrameResult) -> String {
         e.global[2],
         coords.join(","),
         u8::from(r.reinit),
-        u8::from(r.flipped)
+        u8::from(r.flipped),
+        u8::from(r.mirrored)
     )
 }
 
@@ -250,6 +299,8 @@ pub struct Tracked {
     pub track_fused: usize,
     /// Wall-clock seconds of the tracking (observations included).
     pub seconds: f64,
+    /// Frames written as their depth twin by the left–right relabelling ([`finish_track`]).
+    pub relabelled: usize,
 }
 
 impl Tracked {
@@ -380,6 +431,7 @@ pub fn track_observations(
         chosen_track: multi.chosen_track,
         track_fused: multi.track_fused,
         seconds: start.elapsed().as_secs_f64(),
+        relabelled: 0,
     })
 }
 
@@ -423,6 +475,7 @@ pub fn track_adapted_observations(
         chosen_track: 0,
         track_fused: 0,
         seconds: start.elapsed().as_secs_f64(),
+        relabelled: 0,
     };
     Ok((tracked, r.adaptation, r.subspace))
 }
@@ -470,7 +523,7 @@ pub fn write_track_outputs(
     for k in 1..=m {
         csv.push_str(&format!(",x{k}"));
     }
-    csv.push_str(",reinit,flipped\n");
+    csv.push_str(",reinit,flipped,mirrored\n");
     for (i, r) in tracked.frames.iter().enumerate() {
         csv.push_str(&csv_row(i + 1, r));
     }
@@ -497,6 +550,7 @@ pub fn write_track_outputs(
         "track_costs": tracked.track_costs,
         "chosen_track": tracked.chosen_track,
         "track_fused_frames": tracked.track_fused,
+        "relabelled_frames": tracked.relabelled,
     });
     if let (Some(s), Some(e)) = (summary.as_object_mut(), extra.as_object()) {
         for (k, v) in e {
@@ -628,6 +682,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     params.check()?;
     check_tracks_with_adapt(&args.search, args.adapt)?;
     let sigma = smoothing(args.smooth, args.paper, fps, &model)?;
+    let relabel = args.relabel.switch(args.paper)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let overlays = args.out.join("overlays");
@@ -639,6 +694,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         "seed": args.seed,
         "paper_mode": args.paper,
         "smoothing_sigma_frames": sigma,
+        "relabel_switch_deg": relabel,
         "camera_distance_body_heights": params.init.fitness.outline.distance,
         "scan_spacing_deg": params.scan_spacing_deg,
         "scan_poses": haga::track::scan_poses(&model, params.scan_spacing_deg).len(),
@@ -676,7 +732,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         })?;
         (tracked, model.clone())
     };
-    haga::track::smooth_track(&used_model, &mut tracked.frames, sigma);
+    finish_track(&used_model, &mut tracked, sigma, relabel)?;
     if want_overlays {
         write_overlays(&overlays, &used_model, &params, &sources, &tracked.frames)?;
     }
@@ -692,6 +748,13 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         super::counted(reinit, "re-initialisation", "re-initialisations"),
         super::counted(flips, "flip", "flips")
     );
+    if relabel.is_some() {
+        outln!(
+            text,
+            "left–right relabelling: {} written as their depth twin for one left–right reading (relabelled_frames in summary.json)",
+            super::counted(tracked.relabelled, "frame", "frames")
+        );
+    }
     if tracked.passes.len() > 1 {
         let sums: Vec<String> = tracked
             .passes

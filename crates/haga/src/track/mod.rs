@@ -91,12 +91,14 @@
 //!   evaluations; only the time changes.
 
 pub mod adapt;
+pub mod sides;
 pub mod smooth;
 
 pub use adapt::{
     AdaptDofs, AdaptParams, AdaptStep, Adaptation, AdaptedTrack, OffsetFrame, fit_offset,
     track_adapted,
 };
+pub use sides::consistent_sides;
 pub use smooth::smooth_track;
 
 use crate::estimate::{Estimate, EstimateError, EstimateParams, Twins, estimate, pose_space};
@@ -327,6 +329,9 @@ pub struct FrameResult {
     pub reinit: bool,
     /// The depth twin replaced the estimate on this frame.
     pub flipped: bool,
+    /// The output pose (joints, global rotation) is the depth twin of the subspace estimate
+    /// (its coordinates): set by [`consistent_sides`] after tracking.
+    pub mirrored: bool,
 }
 
 /// The tracker's state between frames (see the module documentation).
@@ -1478,6 +1483,7 @@ impl<'a> Tracker<'a> {
             millis: start.elapsed().as_secs_f64() * 1e3,
             reinit,
             flipped,
+            mirrored: false,
         }
     }
 }

@@ -156,6 +156,7 @@ mod tests {
             millis: 0.0,
             reinit,
             flipped: false,
+            mirrored: false,
         }
     }
 
