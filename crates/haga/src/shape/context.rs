@@ -72,6 +72,7 @@ pub struct Descriptors {
     xs32: Vec<f32>,
     ys32: Vec<f32>,
     codes32: Vec<u32>,
+    edges2: Vec<f64>,
     /// Per histogram, its sums over each angular sector, padded to 16 floats: a cheap lower
     /// bound for χ² (see [`super::cost`]).
     pub sectors: Vec<f32>,
@@ -142,17 +143,17 @@ impl ShapeContextParams {
 
     /// The radial edges (`radial` values from `r_inner` to `r_outer`, log-spaced).
     pub fn radial_edges(&self) -> Vec<f64> {
-        let (a, b) = (self.r_inner.ln(), self.r_outer.ln());
+        (0..self.radial).map(|k| self.radial_edge(k)).collect()
+    }
+
+    /// Radial edge `k` of [`ShapeContextParams::radial_edges`] (without allocating).
+    fn radial_edge(&self, k: usize) -> f64 {
         let n = self.radial;
-        (0..n)
-            .map(|k| {
-                if n == 1 {
-                    self.r_outer
-                } else {
-                    (a + (b - a) * k as f64 / (n - 1) as f64).exp()
-                }
-            })
-            .collect()
+        if n == 1 {
+            return self.r_outer;
+        }
+        let (a, b) = (self.r_inner.ln(), self.r_outer.ln());
+        (a + (b - a) * k as f64 / (n - 1) as f64).exp()
     }
 
     /// Computes the shape contexts of `points` into `out` (reusing its memory).
@@ -234,11 +235,13 @@ impl ShapeContextParams {
         out.mean_distance = mean;
         let scale = if mean > 0.0 { mean } else { 1.0 };
         // Squared edges in the set's own units; bin k is [edge_{k−1}, edge_k).
-        let edges2: Vec<f64> = self
-            .radial_edges()
-            .iter()
-            .map(|e| (e * scale) * (e * scale))
-            .collect();
+        let edges2 = &mut out.edges2;
+        edges2.clear();
+        edges2.extend((0..self.radial).map(|k| {
+            let e = self.radial_edge(k);
+            (e * scale) * (e * scale)
+        }));
+        let edges2: &[f64] = edges2;
         let outer2 = edges2[self.radial - 1];
         let inner_edges = &edges2[..self.radial - 1];
         let a = self.angular;
@@ -352,9 +355,16 @@ impl ShapeContextParams {
             for (b, &v) in sec[..sb].iter().enumerate() {
                 out.sector_groups[(i / 8) * 8 * sb + 8 * b + i % 8] = v;
             }
-            let lanes = &mut out.groups[(i / 8) * 8 * bins..(i / 8 + 1) * 8 * bins];
-            for (lane, &v) in lanes.iter_mut().skip(i % 8).step_by(8).zip(&row[..bins]) {
-                *lane = v;
+        }
+        // The bin-major groups of 8, written in order: bin b of the group's 8 histograms
+        // (the last group's missing lanes stay zero).
+        for (g, block) in out.groups.chunks_exact_mut(8 * bins).enumerate() {
+            let rows = &out.data[8 * g * stride..];
+            let lanes = (n - 8 * g).min(8);
+            for (b, bin) in block.chunks_exact_mut(8).enumerate() {
+                for (k, v) in bin.iter_mut().enumerate().take(lanes) {
+                    *v = rows[k * stride + b];
+                }
             }
         }
         Ok(())
