@@ -225,13 +225,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let est: Vec<_> = frames.iter().map(|f| f.estimate.pose()).collect();
         let rep = evaluate(&skel, &seq.truth_camera, &est)?;
         let (floor, mean) = reference_errors(&sub, &seq.truth);
-        // BONES=1 prints the per-bone mean errors (largest first).
-        if std::env::var_os("BONES").is_some() {
-            let mut b = rep.per_bone_deg.clone();
-            b.sort_by(|x, y| y.1.total_cmp(&x.1));
-            let v: Vec<String> = b.iter().map(|(n, e)| format!("{n} {e:.1}")).collect();
-            println!("bones: {}", v.join(", "));
-        }
+        print_bones(&rep);
         if std::env::var_os("FRAMES").is_some() {
             let mirror = haga::mocap::Mirror::new(&skel)?;
             for (k, f) in frames.iter().enumerate() {
@@ -353,12 +347,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "smoothed sigma {sigma}: mu {:.2} raw, {:.2} LR",
             rep.mu_seq_deg, rep.mu_seq_lr_deg
         );
-        if std::env::var_os("BONES").is_some() {
-            let mut b = rep.per_bone_deg.clone();
-            b.sort_by(|x, y| y.1.total_cmp(&x.1));
-            let v: Vec<String> = b.iter().map(|(n, e)| format!("{n} {e:.1}")).collect();
-            println!("bones: {}", v.join(", "));
-        }
+        print_bones(&rep);
     }
     let rep = evaluate(&skel, &seq.truth_camera, &est)?;
     let (floor, mean) = reference_errors(&sub, &seq.truth);
@@ -402,6 +391,17 @@ fn against_truth(
             haga::metrics::joint_error_deg(&m, &truth.joints)
         ),
     )
+}
+
+/// With `BONES=1`, the per-bone mean errors, largest first.
+fn print_bones(rep: &haga::metrics::Report) {
+    if std::env::var_os("BONES").is_none() {
+        return;
+    }
+    let mut b = rep.per_bone_deg.clone();
+    b.sort_by(|x, y| y.1.total_cmp(&x.1));
+    let v: Vec<String> = b.iter().map(|(n, e)| format!("{n} {e:.1}")).collect();
+    println!("bones: {}", v.join(", "));
 }
 
 /// The observations of every frame of a rendered sequence.

@@ -9,6 +9,12 @@ pub fn walking_07_01<R: rand::Rng + ?Sized>(rng: &mut R) -> (Skeleton, Motion, M
     trial("07.asf", "07_01", rng)
 }
 
+/// 07_01's subspace fitted with a generator seeded with 1 (the unit tests' walking model).
+pub fn walking_model() -> MotionSubspace {
+    let mut rng = <rand_xoshiro::Xoshiro256PlusPlus as rand::SeedableRng>::seed_from_u64(1);
+    walking_07_01(&mut rng).2
+}
+
 /// Subject 09's skeleton, the run 09_02, and its subspace with default parameters, fitted
 /// with `rng`.
 pub fn running_09_02<R: rand::Rng + ?Sized>(rng: &mut R) -> (Skeleton, Motion, MotionSubspace) {

@@ -1909,13 +1909,7 @@ mod tests {
     fn scan_poses_cover_the_motion_at_their_spacing_better_than_evenly_spaced_frames() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
         let (s, m, sub) = crate::test_support::walking_07_01(&mut rng);
-        let dist = |a: &[f64], b: &[f64]| -> f64 {
-            a.iter()
-                .zip(b)
-                .map(|(x, y)| (x - y).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        };
+        let dist = |a: &[f64], b: &[f64]| crate::subspace::dist2(a, b).sqrt();
         // The covering radius: the largest distance of a training frame from the nearest
         // scanned one (the worst pose the scan can offer a drifted track).
         let radius = |set: &[usize]| {

@@ -28,7 +28,7 @@
 //! coordinates.
 
 use super::FrameResult;
-use crate::estimate::Twins;
+use crate::estimate::{Estimate, Twins};
 use crate::kinematics::joint_error_deg;
 
 /// The default cost of a change of label, in degrees of mean joint-angle change (see the
@@ -39,9 +39,19 @@ pub const DEFAULT_SWITCH_DEG: f64 = 2.0;
 /// as their depth twin. Labels are counted against each frame's current output, so frames
 /// already [`FrameResult::mirrored`] are compared as they stand.
 pub fn side_labels(twins: &Twins, frames: &[FrameResult], switch_deg: f64) -> Vec<bool> {
+    labels_and_twins(twins, frames, switch_deg).0
+}
+
+/// [`side_labels`], and every frame's mirrored joints (empty with fewer than two frames),
+/// which [`consistent_sides`] then writes without mirroring again.
+fn labels_and_twins(
+    twins: &Twins,
+    frames: &[FrameResult],
+    switch_deg: f64,
+) -> (Vec<bool>, Vec<Vec<f64>>) {
     let n = frames.len();
     if n < 2 {
-        return vec![false; n];
+        return (vec![false; n], Vec::new());
     }
     let switch = if switch_deg.is_finite() {
         switch_deg.max(0.0)
@@ -96,27 +106,29 @@ pub fn side_labels(twins: &Twins, frames: &[FrameResult], switch_deg: f64) -> Ve
     if 2 * labels.iter().filter(|&&m| m).count() > n {
         labels.iter_mut().for_each(|m| *m = !*m);
     }
-    labels
+    (labels, twin)
+}
+
+/// Turns `e` into its depth twin, given its mirrored `joints`: the global rotation and the
+/// heading turned, the coordinates kept.
+fn turn(twins: &Twins, e: &mut Estimate, joints: Vec<f64>) {
+    e.joints = joints;
+    e.global = twins.twin_global(e.global);
+    e.heading = twins.twin_heading(e.heading);
 }
 
 /// Relabels `frames` in place so that the whole sequence takes one left–right reading (see
 /// the module documentation); returns how many frames changed. `twins` must be of the
 /// skeleton the frames were tracked with.
 pub fn consistent_sides(twins: &Twins, frames: &mut [FrameResult], switch_deg: f64) -> usize {
-    let labels = side_labels(twins, frames, switch_deg);
+    let (labels, twin) = labels_and_twins(twins, frames, switch_deg);
     let mut changed = 0;
-    for (f, &m) in frames.iter_mut().zip(&labels) {
-        if !m {
-            continue;
+    for ((f, &m), joints) in frames.iter_mut().zip(&labels).zip(twin) {
+        if m {
+            turn(twins, &mut f.estimate, joints);
+            f.mirrored = !f.mirrored;
+            changed += 1;
         }
-        let e = &mut f.estimate;
-        let mut joints = vec![0.0; e.joints.len()];
-        twins.mirror_joints(&e.joints, &mut joints);
-        e.joints = joints;
-        e.global = twins.twin_global(e.global);
-        e.heading = twins.twin_heading(e.heading);
-        f.mirrored = !f.mirrored;
-        changed += 1;
     }
     changed
 }
@@ -124,10 +136,8 @@ pub fn consistent_sides(twins: &Twins, frames: &mut [FrameResult], switch_deg: f
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::estimate::Estimate;
     use crate::optim::pose::root_of_heading;
     use crate::subspace::MotionSubspace;
-    use rand::SeedableRng;
 
     /// Every 4th training frame of 07_01 (30 Hz) as a track seen from the side, reconstructed
     /// from its subspace coordinates; from `flip_at` on, each frame is its depth twin, as
@@ -148,9 +158,7 @@ mod tests {
                 if k >= flip_at {
                     let mut m = vec![0.0; e.joints.len()];
                     twins.mirror_joints(&e.joints, &mut m);
-                    e.joints = m;
-                    e.global = twins.twin_global(e.global);
-                    e.heading = twins.twin_heading(e.heading);
+                    turn(twins, &mut e, m);
                 }
                 FrameResult {
                     estimate: e,
@@ -163,14 +171,9 @@ mod tests {
             .collect()
     }
 
-    fn model() -> MotionSubspace {
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-        crate::test_support::walking_07_01(&mut rng).2
-    }
-
     #[test]
     fn a_flip_partway_is_undone_and_the_sequence_takes_one_reading() {
-        let sub = model();
+        let sub = crate::test_support::walking_model();
         let twins = Twins::new(&sub.skeleton).unwrap();
         let clean = track(&sub, &twins, 60, usize::MAX);
         let mut frames = track(&sub, &twins, 60, 40);
@@ -200,7 +203,7 @@ mod tests {
 
     #[test]
     fn a_track_without_jumps_is_left_alone_and_a_flipped_start_is_undone() {
-        let sub = model();
+        let sub = crate::test_support::walking_model();
         let twins = Twins::new(&sub.skeleton).unwrap();
         let mut frames = track(&sub, &twins, 60, usize::MAX);
         assert!(

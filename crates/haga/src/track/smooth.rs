@@ -160,14 +160,9 @@ mod tests {
         }
     }
 
-    fn model() -> MotionSubspace {
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-        crate::test_support::walking_07_01(&mut rng).2
-    }
-
     #[test]
     fn a_linear_motion_is_kept_inside_and_jitter_shrinks() {
-        let sub = model();
+        let sub = crate::test_support::walking_model();
         let m = sub.dim();
         // A straight line in the coordinates (kept exactly away from the ends) plus
         // alternating jitter (shrunk), the yaw crossing ±180°.
@@ -195,7 +190,7 @@ mod tests {
 
     #[test]
     fn the_default_width_spans_the_same_motion_for_a_walk_and_a_run() {
-        let walk = model();
+        let walk = crate::test_support::walking_model();
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
         let run = crate::test_support::running_09_02(&mut rng).2;
         let (vw, vr) = (
@@ -218,7 +213,7 @@ mod tests {
 
     #[test]
     fn segments_are_not_blended_across_a_reinitialisation() {
-        let sub = model();
+        let sub = crate::test_support::walking_model();
         let m = sub.dim();
         let mut frames: Vec<FrameResult> = (0..10)
             .map(|t| {
