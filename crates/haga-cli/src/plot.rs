@@ -115,3 +115,16 @@ pub fn range_of(values: impl Iterator<Item = f64>) -> Result<std::ops::Range<f64
     let pad = ((hi - lo) * 0.06).max(1e-6);
     Ok(lo - pad..hi + pad)
 }
+
+/// The indices of the comma-separated DOF names `spec` among `names` (e.g. a model's or a
+/// skeleton's joint DOFs, as `haga info` lists them); `what` names the list in the error.
+pub fn pick_dofs(names: &[String], spec: &str, what: &str) -> Result<Vec<usize>> {
+    let mut picked = Vec::new();
+    for name in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let i = names.iter().position(|n| n == name).ok_or_else(|| {
+            anyhow!("--dofs: {what} has no joint DOF `{name}` (`haga info --asf FILE` lists them)")
+        })?;
+        picked.push(i);
+    }
+    Ok(picked)
+}

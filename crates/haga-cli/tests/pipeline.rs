@@ -278,7 +278,8 @@ fn estimate_track_and_eval_work_end_to_end() {
         .arg("--plots")
         .arg(d.join("plots"))
         .assert()
-        .success();
+        .success()
+        .stdout(predicate::str::contains("joint-angle errors: lfemur.rx "));
     let e: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("eval.json")).unwrap()).unwrap();
     for k in [
@@ -301,6 +302,27 @@ fn estimate_track_and_eval_work_end_to_end() {
     assert!(mu < mean, "tracked {mu}° vs mean pose {mean}°");
     assert!(d.join("plots/per_frame_error.png").exists());
     assert!(d.join("plots/per_joint_error.svg").exists());
+    assert!(d.join("plots/joint_angles.png").exists());
+    // Per-DOF errors: every joint DOF, averaging to the left–right resolved μ_seq.
+    let per_dof = e["per_dof_deg"].as_array().unwrap();
+    assert_eq!(per_dof.len(), 56);
+    assert!(per_dof.iter().any(|x| x["dof"] == "ltibia.rx"));
+    let mean: f64 = per_dof
+        .iter()
+        .map(|x| x["deg"].as_f64().unwrap())
+        .sum::<f64>()
+        / per_dof.len() as f64;
+    assert!((mean - mu).abs() < 1e-9, "{mean} vs {mu}");
+    // A DOF the skeleton lacks is named in the error.
+    haga()
+        .args(["eval", "--asf", "07.asf", "--truth"])
+        .arg(d.join("frames/truth_camera.amc"))
+        .arg("--estimate")
+        .arg(d.join("t1/track.amc"))
+        .args(["--dofs", "ltibia.rx,lknee.rx"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("lknee.rx"));
 }
 
 #[test]

@@ -89,6 +89,43 @@ pub struct Report {
     pub per_frame_lr_deg: Vec<f64>,
     /// Mean absolute error per bone (over its DOFs and the frames; Fig. 12), degrees.
     pub per_bone_deg: Vec<(String, f64)>,
+    /// Mean absolute error per joint DOF (named as in [`Skeleton::joint_dofs`], e.g.
+    /// `ltibia.rx`, knee flexion) over the frames, of the chosen (raw or mirrored) estimate,
+    /// degrees. Biomechanics reads single angles, not the mean over 56 of them.
+    pub per_dof_deg: Vec<(String, f64)>,
+}
+
+impl Report {
+    /// The error of the joint DOF named `name` (see [`Report::per_dof_deg`]).
+    pub fn dof_error(&self, name: &str) -> Option<f64> {
+        self.per_dof_deg
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, e)| *e)
+    }
+}
+
+/// The estimate as the report compares it: `estimate` itself, or — when `lr_mirrored`
+/// ([`Report::lr_mirrored`]) — each frame's joints mirrored left for right (the root is left
+/// as it is: only joint angles are compared by Eq. 9). For plotting estimated joint angles
+/// beside the truth's.
+pub fn chosen_estimate(
+    skeleton: &Skeleton,
+    estimate: &[Pose],
+    lr_mirrored: bool,
+) -> Result<Vec<Pose>, MetricsError> {
+    if !lr_mirrored {
+        return Ok(estimate.to_vec());
+    }
+    let mirror = Mirror::new(skeleton)?;
+    Ok(estimate
+        .iter()
+        .map(|p| {
+            let mut q = p.clone();
+            mirror.mirror_joints_into(&p.joints, &mut q.joints);
+            q
+        })
+        .collect())
 }
 
 /// Angle (degrees) between two rotations.
@@ -169,7 +206,8 @@ pub fn evaluate(
         &per_dof_raw
     };
     let mut per_bone: Vec<(String, f64, usize)> = Vec::new();
-    for (k, entry) in skeleton.joint_dofs().iter().enumerate() {
+    let entries = skeleton.joint_dofs();
+    for (k, entry) in entries.iter().enumerate() {
         let name = entry
             .bone
             .map_or_else(|| entry.name.clone(), |b| skeleton.bones[b].name.clone());
@@ -196,6 +234,11 @@ pub fn evaluate(
         per_bone_deg: per_bone
             .into_iter()
             .map(|(b, s, c)| (b, s / (c as f64 * n)))
+            .collect(),
+        per_dof_deg: entries
+            .into_iter()
+            .zip(per_dof)
+            .map(|(e, s)| (e.name, s / n))
             .collect(),
     })
 }
@@ -265,6 +308,45 @@ mod tests {
             evaluate(&s, &truth, &est[1..]),
             Err(MetricsError::FrameCount { .. })
         ));
+    }
+
+    #[test]
+    fn per_dof_errors_name_the_dof_that_is_off_and_follow_the_mirror_choice() {
+        let (s, truth) = data();
+        let knee = s
+            .joint_dofs()
+            .iter()
+            .position(|e| e.name == "ltibia.rx")
+            .unwrap();
+        let est: Vec<Pose> = truth
+            .iter()
+            .map(|p| {
+                let mut q = p.clone();
+                q.joints[knee] += 6.0;
+                q
+            })
+            .collect();
+        let r = evaluate(&s, &truth, &est).unwrap();
+        assert!(!r.lr_mirrored);
+        assert_eq!(r.per_dof_deg.len(), s.joint_dof_count());
+        assert!((r.dof_error("ltibia.rx").unwrap() - 6.0).abs() < 1e-9);
+        assert_eq!(r.dof_error("rtibia.rx"), Some(0.0));
+        assert_eq!(r.dof_error("no.such"), None);
+        // Mean over the DOFs is μ_seq (Eq. 9 averaged over the frames).
+        let mean: f64 = r.per_dof_deg.iter().map(|d| d.1).sum::<f64>() / r.per_dof_deg.len() as f64;
+        assert!((mean - r.mu_seq_deg).abs() < 1e-9);
+        // The same offset on a mirrored estimate: the report picks the mirror, and then the
+        // offset shows on the other knee.
+        let mirror = Mirror::new(&s).unwrap();
+        let est_m: Vec<Pose> = est.iter().map(|p| mirror.mirror_pose(p)).collect();
+        let r = evaluate(&s, &truth, &est_m).unwrap();
+        assert!(r.lr_mirrored);
+        assert!((r.dof_error("ltibia.rx").unwrap() - 6.0).abs() < 1e-9);
+        let chosen = chosen_estimate(&s, &est_m, r.lr_mirrored).unwrap();
+        for (c, e) in chosen.iter().zip(&est) {
+            assert!((c.joints[knee] - e.joints[knee]).abs() < 1e-9);
+        }
+        assert_eq!(chosen_estimate(&s, &est, false).unwrap(), est);
     }
 
     proptest! {

@@ -3,7 +3,7 @@
 //! evaluate it, and print the error beside its reference rows.
 
 use super::Context;
-use super::eval::{report_json, report_text, write_plots};
+use super::eval::{Curves, DEFAULT_DOFS, report_json, report_text, write_plots};
 use super::track::{
     OverlaySource, smoothing, track_observations, track_params, with_threads, write_overlays,
     write_track_outputs,
@@ -201,11 +201,19 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         o.insert("seconds_total".into(), json!(start.elapsed().as_secs_f64()));
     }
     super::write_json(&args.out.join("eval.json"), &json)?;
-    let plots = write_plots(&args.out.join("plots"), &report, Some(refs))?;
+    let curves = Curves::new(
+        &m.test_skel,
+        &seq.truth_camera,
+        &est.frames,
+        &report,
+        DEFAULT_DOFS,
+    )?;
+    let plots = write_plots(&args.out.join("plots"), &report, Some(refs), &curves)?;
     outln!(text, "4. evaluation against the mocap truth:");
     for line in report_text(&report, Some(refs)).lines() {
         outln!(text, "   {line}");
     }
+    outln!(text, "   {}", curves.text());
     outln!(
         text,
         "   (floor: the error of the truth's own projection onto this one-subject subspace, Eq. 1; \

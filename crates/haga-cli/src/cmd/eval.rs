@@ -1,11 +1,11 @@
 //! `haga eval`: an estimate against mocap ground truth (paper Eqs. 9–11, Figs. 12 and 15).
 
 use super::Context;
-use crate::plot::{Figure, pe, png_and_svg};
+use crate::plot::{Figure, colour, pe, pick_dofs, png_and_svg, range_of};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result};
-use haga::metrics::{Report, evaluate, reference_errors};
-use haga::mocap::{Motion, Skeleton};
+use haga::metrics::{Report, chosen_estimate, evaluate, reference_errors};
+use haga::mocap::{Motion, Pose, Skeleton};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde_json::json;
@@ -31,9 +31,154 @@ pub struct Args {
     /// Write the figures as JSON to this file.
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
-    /// Write per-joint (Fig. 12) and per-frame (Fig. 15) error plots into this folder.
+    /// Write per-joint (Fig. 12) and per-frame (Fig. 15) error plots, and the joint angles
+    /// of `--dofs` over the frames (truth and estimate), into this folder.
     #[arg(long, value_name = "DIR")]
     plots: Option<PathBuf>,
+    /// Joint DOFs whose errors are printed and whose angles are plotted (comma-separated
+    /// names from `haga info`; default: hip and knee flexion, both sides).
+    #[arg(long, default_value = DEFAULT_DOFS)]
+    dofs: String,
+}
+
+/// Hip (femur) and knee (tibia) flexion, left and right: the gait curves.
+pub const DEFAULT_DOFS: &str = "lfemur.rx,rfemur.rx,ltibia.rx,rtibia.rx";
+
+/// Joint angles over the frames, truth beside the estimate as the report compares it (the
+/// left–right mirrored estimate when that one is closer).
+pub struct Curves {
+    /// DOF names.
+    names: Vec<String>,
+    /// Per DOF: the truth's angle per frame.
+    truth: Vec<Vec<f64>>,
+    /// Per DOF: the (chosen) estimate's angle per frame.
+    estimate: Vec<Vec<f64>>,
+    /// Per DOF: mean absolute error (degrees).
+    errors: Vec<f64>,
+    /// Whether the estimate is shown mirrored.
+    mirrored: bool,
+}
+
+impl Curves {
+    /// The curves of the joint DOFs named in `spec` (comma-separated, as `--dofs`).
+    pub fn new(
+        skeleton: &Skeleton,
+        truth: &[Pose],
+        estimate: &[Pose],
+        r: &Report,
+        spec: &str,
+    ) -> Result<Self> {
+        let names: Vec<String> = skeleton.joint_dofs().into_iter().map(|e| e.name).collect();
+        let picked = pick_dofs(&names, spec, "the skeleton")?;
+        let chosen =
+            chosen_estimate(skeleton, estimate, r.lr_mirrored).context("mirroring the estimate")?;
+        let series = |poses: &[Pose], d: usize| -> Vec<f64> {
+            poses
+                .iter()
+                .map(|p| p.joints.get(d).copied().unwrap_or(f64::NAN))
+                .collect()
+        };
+        Ok(Self {
+            names: picked.iter().map(|&d| names[d].clone()).collect(),
+            truth: picked.iter().map(|&d| series(truth, d)).collect(),
+            estimate: picked.iter().map(|&d| series(&chosen, d)).collect(),
+            errors: picked
+                .iter()
+                .map(|&d| r.per_dof_deg.get(d).map_or(f64::NAN, |e| e.1))
+                .collect(),
+            mirrored: r.lr_mirrored,
+        })
+    }
+
+    /// One text line: each DOF's mean absolute error.
+    pub fn text(&self) -> String {
+        let parts: Vec<String> = self
+            .names
+            .iter()
+            .zip(&self.errors)
+            .map(|(n, e)| format!("{n} {e:.2}°"))
+            .collect();
+        format!("joint-angle errors: {}", parts.join(", "))
+    }
+}
+
+/// The joint angles of [`Curves`], one panel per DOF.
+struct JointAngles<'a>(&'a Curves);
+
+impl Figure for JointAngles<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let c = self.0;
+        root.fill(&WHITE).map_err(pe)?;
+        let root = root
+            .titled(
+                &format!(
+                    "Joint angles over the frames: truth and {}",
+                    if c.mirrored {
+                        "the left–right mirrored estimate (the one compared)"
+                    } else {
+                        "the estimate"
+                    }
+                ),
+                ("sans-serif", 22),
+            )
+            .map_err(pe)?;
+        let n = c.names.len();
+        if n == 0 {
+            return Ok(());
+        }
+        let cols = if n > 1 { 2 } else { 1 };
+        let panels = root.split_evenly((n.div_ceil(cols), cols));
+        for (k, panel) in panels.iter().enumerate().take(n) {
+            let frames = c.truth[k].len();
+            let yr = range_of(
+                c.truth[k]
+                    .iter()
+                    .chain(&c.estimate[k])
+                    .copied()
+                    .filter(|v| v.is_finite()),
+            )?;
+            let mut chart = ChartBuilder::on(panel)
+                .margin(12)
+                .x_label_area_size(35)
+                .y_label_area_size(55)
+                .caption(
+                    format!("{}: mean absolute error {:.2}°", c.names[k], c.errors[k]),
+                    ("sans-serif", 16),
+                )
+                .build_cartesian_2d(1..frames.max(2), yr)
+                .map_err(pe)?;
+            chart
+                .configure_mesh()
+                .x_desc("frame")
+                .y_desc("degrees")
+                .label_style(("sans-serif", 13))
+                .light_line_style(WHITE)
+                .draw()
+                .map_err(pe)?;
+            for (values, col, label) in [
+                (&c.truth[k], BLACK, "truth"),
+                (&c.estimate[k], colour(0), "estimate"),
+            ] {
+                chart
+                    .draw_series(LineSeries::new(
+                        values.iter().enumerate().map(|(i, v)| (i + 1, *v)),
+                        col.stroke_width(2),
+                    ))
+                    .map_err(pe)?
+                    .label(label)
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], col));
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 13))
+                .draw()
+                .map_err(pe)?;
+        }
+        Ok(())
+    }
 }
 
 /// The report as JSON with the reference rows.
@@ -50,6 +195,7 @@ pub fn report_json(r: &Report, refs: Option<(f64, f64)>) -> serde_json::Value {
         "mpjpe_mm": r.mpjpe_mm,
         "per_frame_deg": r.per_frame_deg,
         "per_bone_deg": r.per_bone_deg.iter().map(|(b, e)| json!({"bone": b, "deg": e})).collect::<Vec<_>>(),
+        "per_dof_deg": r.per_dof_deg.iter().map(|(d, e)| json!({"dof": d, "deg": e})).collect::<Vec<_>>(),
     });
     if let (Some((floor, mean)), Some(o)) = (refs, v.as_object_mut()) {
         o.insert("floor_deg".into(), json!(floor));
@@ -189,14 +335,25 @@ impl Figure for PerFrame<'_> {
     }
 }
 
-/// Writes Figs. 12 and 15 into `dir`; returns the files.
-pub fn write_plots(dir: &Path, r: &Report, refs: Option<(f64, f64)>) -> Result<Vec<PathBuf>> {
+/// Writes Figs. 12 and 15 and the joint angles into `dir`; returns the files.
+pub fn write_plots(
+    dir: &Path,
+    r: &Report,
+    refs: Option<(f64, f64)>,
+    curves: &Curves,
+) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let mut files = png_and_svg(&dir.join("per_joint_error"), (900, 800), &PerJoint(r))?;
     files.extend(png_and_svg(
         &dir.join("per_frame_error"),
         (1200, 500),
         &PerFrame(r, refs),
+    )?);
+    let rows = curves.names.len().div_ceil(2).max(1) as u32;
+    files.extend(png_and_svg(
+        &dir.join("joint_angles"),
+        (1200, 60 + 300 * rows),
+        &JointAngles(curves),
     )?);
     Ok(files)
 }
@@ -258,13 +415,15 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         }
         None => None,
     };
+    let curves = Curves::new(&skel, &truth.frames, &est.frames, &r, &args.dofs)?;
     let mut text = report_text(&r, refs);
+    outln!(text, "{}", curves.text());
     if let Some(p) = &args.json {
         super::write_json(p, &report_json(&r, refs))?;
         outln!(text, "wrote {}", p.display());
     }
     if let Some(dir) = &args.plots {
-        for f in write_plots(dir, &r, refs)? {
+        for f in write_plots(dir, &r, refs, &curves)? {
             outln!(text, "wrote {}", f.display());
         }
     }

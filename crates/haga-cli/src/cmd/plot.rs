@@ -1,7 +1,7 @@
 //! `haga plot`: figures of a learned model (paper Figs. 3–4).
 
 use super::Context;
-use crate::plot::{Figure, colour, pe, png_and_svg, range_of};
+use crate::plot::{Figure, colour, pe, pick_dofs, png_and_svg, range_of};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result};
 use haga::subspace::MotionSubspace;
@@ -37,15 +37,7 @@ pub fn run(_ctx: &Context, args: Args) -> Result<Outcome> {
     match args.what {
         What::Subspace { model, out, dofs } => {
             let sub = MotionSubspace::load(&model)?;
-            let mut picked = Vec::new();
-            for name in dofs.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-                let i = sub
-                    .dof_names
-                    .iter()
-                    .position(|n| n == name)
-                    .with_context(|| format!("--dofs: the model has no DOF `{name}`"))?;
-                picked.push(i);
-            }
+            let picked = pick_dofs(&sub.dof_names, &dofs, "the model")?;
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
             let mut written = png_and_svg(&out.join("manifold"), (1500, 520), &Manifold(&sub))?;
             written.extend(png_and_svg(
