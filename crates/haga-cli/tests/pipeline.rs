@@ -240,6 +240,13 @@ fn estimate_track_and_eval_work_end_to_end() {
     track(d, "frames", "f120", &args).success();
     assert!((sigma("f120") - 4.0 * sigma("t1")).abs() < 1e-9);
     track(d, "frames", "bad", &["--smooth", "-1"]).code(2);
+    track(d, "frames", "bad", &["--flip-margin=-0.1"])
+        .code(2)
+        .stderr(predicate::str::contains("flip margin"));
+    assert!(
+        !d.join("bad").exists(),
+        "a rejected run must not create its output folder"
+    );
     track(d, "frames", "bad", &["--camera-distance", "0.5"])
         .code(2)
         .stderr(predicate::str::contains("--camera-distance"));

@@ -172,6 +172,11 @@ pub struct SearchArgs {
     /// sets (0: off; default 22, `--paper` 0).
     #[arg(long, value_name = "DEG")]
     pub scan_spacing: Option<f64>,
+    /// Each frame the estimate's depth twin (legs swapped, turned to cast the same
+    /// silhouette) replaces it when its cost is lower by more than this fraction (default
+    /// 0.05; `inf`: never, as with `--paper`).
+    #[arg(long, value_name = "FRACTION")]
+    pub flip_margin: Option<f64>,
 }
 
 /// `--tracks N > 1` asked for together with `--adapt` (adaptation runs one track) is an error.
@@ -180,6 +185,16 @@ pub fn check_tracks_with_adapt(search: &SearchArgs, adapt: bool) -> Result<()> {
         bail!("--tracks {tracks} is not available with --adapt (adaptation runs one track)");
     }
     Ok(())
+}
+
+/// A flip margin for the JSON outputs: the number, or `"inf"` (never flip), which JSON
+/// numbers cannot hold.
+pub fn margin_json(m: f64) -> serde_json::Value {
+    if m.is_finite() {
+        json!(m)
+    } else {
+        json!("inf")
+    }
 }
 
 /// Tracker parameters from the defaults, `--paper` and explicit overrides.
@@ -202,6 +217,7 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p.tracks = search.tracks.unwrap_or(p.tracks);
     p.fuse_tracks = search.fuse_tracks.unwrap_or(p.fuse_tracks);
     p.scan_spacing_deg = search.scan_spacing.unwrap_or(p.scan_spacing_deg);
+    p.flip_margin = search.flip_margin.unwrap_or(p.flip_margin);
     p
 }
 
@@ -697,6 +713,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         "relabel_switch_deg": relabel,
         "camera_distance_body_heights": params.init.fitness.outline.distance,
         "scan_spacing_deg": params.scan_spacing_deg,
+        "flip_margin": margin_json(params.flip_margin),
         "scan_poses": haga::track::scan_poses(&model, params.scan_spacing_deg).len(),
     });
     let (mut tracked, used_model) = if args.adapt {

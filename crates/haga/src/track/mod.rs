@@ -311,8 +311,11 @@ impl TrackParams {
         if self.fuse_deg.is_nan() || self.fuse_deg < 0.0 {
             return bad("the fusion threshold must not be negative");
         }
-        if self.reinit_factor.is_nan() || self.reinit_factor <= 1.0 || self.flip_margin.is_nan() {
-            return bad("reinit_factor must exceed 1; flip_margin must be a number");
+        if self.reinit_factor.is_nan() || self.reinit_factor <= 1.0 {
+            return bad("reinit_factor must exceed 1");
+        }
+        if !(self.flip_margin >= 0.0) {
+            return bad("the flip margin must not be negative (∞: never flip)");
         }
         Ok(())
     }
@@ -2018,6 +2021,18 @@ mod tests {
             ..TrackParams::default()
         };
         assert!(p.check().is_err());
+        for (m, ok) in [
+            (-0.1, false),
+            (f64::NAN, false),
+            (0.0, true),
+            (f64::INFINITY, true),
+        ] {
+            let p = TrackParams {
+                flip_margin: m,
+                ..TrackParams::default()
+            };
+            assert_eq!(p.check().is_ok(), ok, "flip margin {m}");
+        }
         for d in [-1.0, f64::NAN] {
             let p = TrackParams {
                 fuse_deg: d,
