@@ -314,7 +314,7 @@ impl TrackParams {
         if self.reinit_factor.is_nan() || self.reinit_factor <= 1.0 {
             return bad("reinit_factor must exceed 1");
         }
-        if !(self.flip_margin >= 0.0) {
+        if self.flip_margin.is_nan() || self.flip_margin < 0.0 {
             return bad("the flip margin must not be negative (∞: never flip)");
         }
         Ok(())
