@@ -189,6 +189,80 @@ fn observation_keeps_the_largest_component_and_its_holes() {
     );
 }
 
+/// The observation's points computed on the whole image, without the bounding-box crop
+/// `Observation::from_mask` uses: threshold, largest component, border following, pixel
+/// centres, even resampling.
+fn whole_image_points(mask: &GrayImage, p: &ObserveParams) -> (Vec<[f64; 2]>, usize, usize) {
+    let binary = GrayImage::from_fn(mask.width(), mask.height(), |x, y| {
+        Luma([if mask.get_pixel(x, y).0[0] > p.threshold {
+            255
+        } else {
+            0
+        }])
+    });
+    let (kept, area, dropped) = haga::segment::largest_component(&binary);
+    let mut segments = Vec::new();
+    for c in imageproc::contours::find_contours::<i32>(&kept) {
+        let n = c.points.len();
+        for k in 0..n {
+            let (a, b) = (c.points[k], c.points[(k + 1) % n]);
+            let f = |v: i32| v as f32 + 0.5;
+            segments.push([f(a.x), f(a.y), f(b.x), f(b.y)]);
+        }
+    }
+    let mut points = Vec::new();
+    haga::render::outline::resample_segments(&segments, p.points, &mut points);
+    (points, area, dropped)
+}
+
+#[test]
+fn the_bounding_box_crop_changes_no_observation() {
+    let p = ObserveParams::default();
+    let masks = [
+        // Cut off by the left and top edges, with a hole and a speckle.
+        disc_mask(
+            120,
+            100,
+            &[(10.0, 20.0, 40.0), (100.0, 90.0, 3.0)],
+            &[(25.0, 30.0, 8.0)],
+        ),
+        // Cut off by the right and bottom edges.
+        disc_mask(120, 100, &[(110.0, 90.0, 30.0), (15.0, 15.0, 4.0)], &[]),
+        // One pixel of background between the shape and each edge.
+        disc_mask(61, 61, &[(30.5, 30.5, 29.5)], &[(30.5, 30.5, 6.0)]),
+        // A flat top and a flat left side, well inside the image.
+        GrayImage::from_fn(100, 90, |x, y| {
+            Luma([
+                if (20..80).contains(&x) && (15..70).contains(&y) && x + y < 130 {
+                    255
+                } else {
+                    0
+                },
+            ])
+        }),
+        // Well inside, two equal speckles far apart.
+        disc_mask(
+            200,
+            150,
+            &[(90.0, 70.0, 35.0), (10.0, 140.0, 2.0), (190.0, 10.0, 2.0)],
+            &[],
+        ),
+    ];
+    for (k, m) in masks.iter().enumerate() {
+        let o = Observation::from_mask(m, &p).unwrap();
+        let (points, area, dropped) = whole_image_points(m, &p);
+        assert_eq!(o.points, points, "mask {k}");
+        assert_eq!((o.area, o.dropped_components), (area, dropped), "mask {k}");
+        // The kept mask has the image's size and holds the kept component only.
+        assert_eq!(o.mask.dimensions(), m.dimensions());
+        assert_eq!(
+            o.mask.pixels().filter(|v| v.0[0] > 0).count(),
+            area,
+            "mask {k}"
+        );
+    }
+}
+
 #[test]
 fn empty_and_full_masks_are_typed_errors() {
     let p = ObserveParams::default();

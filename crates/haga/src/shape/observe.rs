@@ -62,23 +62,41 @@ impl Observation {
             return Err(ShapeError::TooFewPoints(params.points));
         }
         let (w, h) = mask.dimensions();
-        let binary = GrayImage::from_fn(w, h, |x, y| {
-            Luma([if mask.get_pixel(x, y).0[0] > params.threshold {
-                255
-            } else {
-                0
-            }])
-        });
-        let fg = binary.pixels().filter(|p| p.0[0] > 0).count();
+        // The foreground's bounding box, in one pass.
+        let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
+        let mut fg = 0usize;
+        for (x, y, p) in mask.enumerate_pixels() {
+            if p.0[0] > params.threshold {
+                fg += 1;
+                x0 = x0.min(x);
+                y0 = y0.min(y);
+                x1 = x1.max(x);
+                y1 = y1.max(y);
+            }
+        }
         if fg == 0 {
             return Err(ShapeError::EmptyMask(params.threshold));
         }
         if fg == (w as usize) * (h as usize) {
             return Err(ShapeError::FullMask);
         }
-        let (kept, area, dropped) = crate::segment::largest_component(&binary);
+        // Labelling and border following run on that box with one pixel of background
+        // around it (where the image has room; beyond its edge counts as background anyway),
+        // so they see exactly what they would on the whole image, in the same raster order,
+        // at a fraction of the pixels: a person fills about a tenth of a 320 × 240 frame.
+        let (cx, cy) = (x0.saturating_sub(1), y0.saturating_sub(1));
+        let (cw, ch) = ((x1 + 1).min(w - 1) - cx + 1, (y1 + 1).min(h - 1) - cy + 1);
+        let binary = GrayImage::from_fn(cw, ch, |x, y| {
+            Luma([if mask.get_pixel(x + cx, y + cy).0[0] > params.threshold {
+                255
+            } else {
+                0
+            }])
+        });
+        let (kept_box, area, dropped) = crate::segment::largest_component(&binary);
         // Border following (Suzuki–Abe) gives the outer contour and every hole.
-        let contours = imageproc::contours::find_contours::<i32>(&kept);
+        let contours = imageproc::contours::find_contours::<i32>(&kept_box);
+        let (ox, oy) = (cx as f32 + 0.5, cy as f32 + 0.5);
         let mut segments: Vec<[f32; 4]> = Vec::new();
         for c in &contours {
             let pts = &c.points;
@@ -89,10 +107,10 @@ impl Observation {
                 let a = pts[k];
                 let b = pts[(k + 1) % pts.len()];
                 segments.push([
-                    a.x as f32 + 0.5,
-                    a.y as f32 + 0.5,
-                    b.x as f32 + 0.5,
-                    b.y as f32 + 0.5,
+                    a.x as f32 + ox,
+                    a.y as f32 + oy,
+                    b.x as f32 + ox,
+                    b.y as f32 + oy,
                 ]);
             }
         }
@@ -108,7 +126,12 @@ impl Observation {
             let p = contours
                 .first()
                 .and_then(|c| c.points.first())
-                .map_or([0.5, 0.5], |p| [f64::from(p.x) + 0.5, f64::from(p.y) + 0.5]);
+                .map_or([0.5, 0.5], |p| {
+                    [
+                        f64::from(p.x) + f64::from(ox),
+                        f64::from(p.y) + f64::from(oy),
+                    ]
+                });
             points = vec![p; params.points];
         }
         let mut descriptors = Descriptors::default();
@@ -119,7 +142,11 @@ impl Observation {
             area,
             dropped_components: dropped,
             boundary_length,
-            mask: kept,
+            mask: {
+                let mut kept = GrayImage::new(w, h);
+                image::imageops::replace(&mut kept, &kept_box, i64::from(cx), i64::from(cy));
+                kept
+            },
         })
     }
 }
