@@ -3,7 +3,7 @@
 //! which `.ci/run` installs), bitmaps are encoded with the `image` crate.
 
 use anyhow::{Result, anyhow, bail};
-use plotters::coord::Shift;
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -127,4 +127,19 @@ pub fn pick_dofs(names: &[String], spec: &str, what: &str) -> Result<Vec<usize>>
         picked.push(i);
     }
     Ok(picked)
+}
+
+/// Draws `chart`'s series legend at `position`, in the one style every figure uses.
+pub fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(pe)
 }

@@ -1,7 +1,7 @@
 //! `haga eval`: an estimate against mocap ground truth (paper Eqs. 9–11, Figs. 12 and 15).
 
 use super::Context;
-use crate::plot::{Figure, colour, pe, pick_dofs, png_and_svg, range_of};
+use crate::plot::{Figure, colour, legend, pe, pick_dofs, png_and_svg, range_of};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result};
 use haga::metrics::{Report, chosen_estimate, evaluate, reference_errors};
@@ -168,14 +168,7 @@ impl Figure for JointAngles<'_> {
                     .label(label)
                     .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], col));
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(pe)?;
+            legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         }
         Ok(())
     }
@@ -324,13 +317,7 @@ impl Figure for PerFrame<'_> {
                     .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c));
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(pe)?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         Ok(())
     }
 }

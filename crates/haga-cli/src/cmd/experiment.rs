@@ -10,7 +10,7 @@ use super::track::{
     track_params, with_threads,
 };
 use super::{Context, write_output};
-use crate::plot::{Figure, colour, pe, png_and_svg};
+use crate::plot::{Figure, colour, legend, pe, png_and_svg};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result, bail};
 use haga::estimate::{EstimateParams, OptimizerKind, Twins, estimate_observed};
@@ -596,12 +596,7 @@ impl Figure for SpreadFigure<'_> {
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c));
         }
         let _ = self.1;
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(pe)?;
+        legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         Ok(())
     }
 }

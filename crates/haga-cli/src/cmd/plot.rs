@@ -1,7 +1,7 @@
 //! `haga plot`: figures of a learned model (paper Figs. 3–4).
 
 use super::Context;
-use crate::plot::{Figure, colour, pe, pick_dofs, png_and_svg, range_of};
+use crate::plot::{Figure, colour, legend, pe, pick_dofs, png_and_svg, range_of};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result};
 use haga::subspace::MotionSubspace;
@@ -171,14 +171,7 @@ impl Figure for Manifold<'_> {
             if p > 0 {
                 continue; // one legend is enough
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()
-                .map_err(pe)?;
+            legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         }
         Ok(())
     }
@@ -236,13 +229,7 @@ impl Figure for OverTime<'_> {
                     .label(sub.dof_names[d].clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col));
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(pe)?;
+            legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         }
 
         // Subspace coordinates.
@@ -274,13 +261,7 @@ impl Figure for OverTime<'_> {
                 .label(format!("x_s,{}", k + 1))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(pe)?;
+        legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
 
         // Cluster labels as a step line (Fig. 4).
         let k = sub.centres.len();
