@@ -14,7 +14,8 @@
 //!   darker copy of the background — a shadow — and is dropped. Horprasert et al. normalise
 //!   α and CD by their per-pixel spread over the training frames; here both are already in
 //!   units of the pixel's σ, with fixed thresholds (documented parameters).
-//! * **Clean-up** (imageproc): binary opening then closing with a square structuring element,
+//! * **Clean-up** (imageproc): binary opening then closing with a square structuring element
+//!   (`open_radius`, `close_radius`: the square's half side),
 //!   filling of background holes smaller than `max_hole` of the image that do not touch the
 //!   border (larger ones, like the gap between an arm and the body, are kept), and the
 //!   largest 8-connected component ([`largest_component`]).
@@ -23,7 +24,7 @@
 //! are a few lines each; OpenCV's MOG2/KNN would drag in a C++ dependency.
 
 use image::{GrayImage, Luma, RgbImage};
-use imageproc::distance_transform::Norm;
+use imageproc::morphology::{Mask, grayscale_close, grayscale_open};
 use imageproc::region_labelling::{Connectivity, connected_components};
 
 /// Errors of segmentation.
@@ -269,11 +270,15 @@ impl BackgroundModel {
             *out = Luma([255]);
         }
         let mut mask = raw;
+        // imageproc's structuring-element morphology: on a 0/255 mask, the square of radius
+        // r gives exactly the L∞ opening and closing by distance transforms (tested), in
+        // row passes that vectorise (about a quarter of `segment`'s time went to the
+        // distance transforms).
         if params.open_radius > 0 {
-            mask = imageproc::morphology::open(&mask, Norm::LInf, params.open_radius);
+            mask = grayscale_open(&mask, &Mask::square(params.open_radius));
         }
         if params.close_radius > 0 {
-            mask = imageproc::morphology::close(&mask, Norm::LInf, params.close_radius);
+            mask = grayscale_close(&mask, &Mask::square(params.close_radius));
         }
         if params.max_hole > 0.0 {
             let limit = (params.max_hole * f64::from(self.width) * f64::from(self.height)) as usize;
@@ -289,12 +294,45 @@ impl BackgroundModel {
     }
 }
 
-/// Fills background regions (8-connected foreground ⇒ 4-connected background) that do not
-/// touch the image border and have at most `limit` pixels.
-pub fn fill_holes(mask: &mut GrayImage, limit: usize) {
+/// The bounding box of a mask's non-zero pixels, grown by one pixel on each side where the
+/// image has room: `(x, y, width, height)`; `None` for an empty mask.
+///
+/// Labelling restricted to this box sees exactly what it would on the whole image (outside
+/// it is background, and the one-pixel margin keeps the shapes off the box's edge), at a
+/// fraction of the pixels: a person fills about a tenth of a frame.
+pub fn foreground_box(mask: &GrayImage) -> Option<(u32, u32, u32, u32)> {
     let (w, h) = mask.dimensions();
-    let inverted = GrayImage::from_fn(w, h, |x, y| {
-        Luma([if mask.get_pixel(x, y).0[0] > 0 {
+    let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
+    for (x, y, p) in mask.enumerate_pixels() {
+        if p.0[0] > 0 {
+            x0 = x0.min(x);
+            y0 = y0.min(y);
+            x1 = x1.max(x);
+            y1 = y1.max(y);
+        }
+    }
+    if x0 == u32::MAX {
+        return None;
+    }
+    let (x, y) = (x0.saturating_sub(1), y0.saturating_sub(1));
+    Some((
+        x,
+        y,
+        (x1 + 1).min(w - 1) - x + 1,
+        (y1 + 1).min(h - 1) - y + 1,
+    ))
+}
+
+/// Fills background regions (8-connected foreground ⇒ 4-connected background) that do not
+/// touch the image border and have at most `limit` pixels. Runs on [`foreground_box`]: a
+/// region touching the box's edge joins the background around the box, which reaches the
+/// image border.
+pub fn fill_holes(mask: &mut GrayImage, limit: usize) {
+    let Some((bx, by, bw, bh)) = foreground_box(mask) else {
+        return; // all background: one region, on the border
+    };
+    let inverted = GrayImage::from_fn(bw, bh, |x, y| {
+        Luma([if mask.get_pixel(x + bx, y + by).0[0] > 0 {
             0
         } else {
             255
@@ -313,24 +351,29 @@ pub fn fill_holes(mask: &mut GrayImage, limit: usize) {
             border.resize(l + 1, false);
         }
         count[l] += 1;
-        if x == 0 || y == 0 || x + 1 == w || y + 1 == h {
+        if x == 0 || y == 0 || x + 1 == bw || y + 1 == bh {
             border[l] = true;
         }
     }
     for (x, y, l) in labels.enumerate_pixels() {
         let l = l.0[0] as usize;
         if l > 0 && !border[l] && count[l] <= limit {
-            mask.put_pixel(x, y, Luma([255]));
+            mask.put_pixel(x + bx, y + by, Luma([255]));
         }
     }
 }
 
 /// The largest 8-connected component of the non-zero pixels (255), its area and how many
-/// other components were dropped. Ties go to the lowest label, so the result is
-/// deterministic.
+/// other components were dropped. Ties go to the lowest label (the component met first in
+/// raster order), so the result is deterministic. Runs on [`foreground_box`].
 pub fn largest_component(binary: &GrayImage) -> (GrayImage, usize, usize) {
     let (w, h) = binary.dimensions();
-    let labels = connected_components(binary, Connectivity::Eight, Luma([0u8]));
+    let mut kept = GrayImage::new(w, h);
+    let Some((bx, by, bw, bh)) = foreground_box(binary) else {
+        return (kept, 0, 0);
+    };
+    let crop = image::imageops::crop_imm(binary, bx, by, bw, bh).to_image();
+    let labels = connected_components(&crop, Connectivity::Eight, Luma([0u8]));
     let mut counts: Vec<usize> = Vec::new();
     for p in labels.pixels() {
         let l = p.0[0] as usize;
@@ -352,15 +395,13 @@ pub fn largest_component(binary: &GrayImage) -> (GrayImage, usize, usize) {
         .filter(|&&c| c > 0)
         .count()
         .saturating_sub(1);
-    let kept = GrayImage::from_fn(w, h, |x, y| {
-        Luma([
-            if best > 0 && labels.get_pixel(x, y).0[0] as usize == best {
-                255
-            } else {
-                0
-            },
-        ])
-    });
+    if best > 0 {
+        for (x, y, l) in labels.enumerate_pixels() {
+            if l.0[0] as usize == best {
+                kept.put_pixel(x + bx, y + by, Luma([255]));
+            }
+        }
+    }
     (kept, area, dropped)
 }
 
@@ -384,6 +425,120 @@ mod tests {
     use super::*;
     use image::Rgb;
     use rand::{RngExt, SeedableRng};
+
+    /// The whole-image versions that [`fill_holes`] and [`largest_component`] replaced.
+    fn fill_holes_whole(mask: &mut GrayImage, limit: usize) {
+        let (w, h) = mask.dimensions();
+        let inverted = GrayImage::from_fn(w, h, |x, y| {
+            Luma([255 - mask.get_pixel(x, y).0[0].min(1) * 255])
+        });
+        let labels = connected_components(&inverted, Connectivity::Four, Luma([0u8]));
+        let n = labels.pixels().map(|l| l.0[0] as usize).max().unwrap_or(0) + 1;
+        let (mut count, mut border) = (vec![0usize; n], vec![false; n]);
+        for (x, y, l) in labels.enumerate_pixels() {
+            let l = l.0[0] as usize;
+            count[l] += 1;
+            border[l] |= x == 0 || y == 0 || x + 1 == w || y + 1 == h;
+        }
+        for (x, y, l) in labels.enumerate_pixels() {
+            let l = l.0[0] as usize;
+            if l > 0 && !border[l] && count[l] <= limit {
+                mask.put_pixel(x, y, Luma([255]));
+            }
+        }
+    }
+
+    fn largest_whole(binary: &GrayImage) -> (GrayImage, usize, usize) {
+        let labels = connected_components(binary, Connectivity::Eight, Luma([0u8]));
+        let n = labels.pixels().map(|l| l.0[0] as usize).max().unwrap_or(0) + 1;
+        let mut counts = vec![0usize; n];
+        labels.pixels().for_each(|l| counts[l.0[0] as usize] += 1);
+        let (best, area) = (1..n).fold(
+            (0, 0),
+            |b, l| if counts[l] > b.1 { (l, counts[l]) } else { b },
+        );
+        let kept = GrayImage::from_fn(binary.width(), binary.height(), |x, y| {
+            Luma([
+                if best > 0 && labels.get_pixel(x, y).0[0] as usize == best {
+                    255
+                } else {
+                    0
+                },
+            ])
+        });
+        (kept, area, n.saturating_sub(2))
+    }
+
+    #[test]
+    fn the_foreground_box_changes_no_hole_filling_and_no_component() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        let mut masks = vec![
+            GrayImage::new(30, 20),
+            GrayImage::from_pixel(30, 20, Luma([255])),
+        ];
+        for k in 0..12u32 {
+            // Rings with holes and speckles, some touching the image edges, some well inside.
+            let (w, h) = (40 + 3 * k, 30 + 2 * k);
+            let (cx, cy) = (f64::from(k * 7 % w), f64::from(k * 5 % h));
+            masks.push(GrayImage::from_fn(w, h, |x, y| {
+                let r = (f64::from(x) - cx).hypot(f64::from(y) - cy);
+                let ring = (4.0..12.0 + f64::from(k)).contains(&r) && (x + 2 * y) % 9 != 0;
+                Luma([if ring || rng.random::<f64>() < 0.01 {
+                    255
+                } else {
+                    0
+                }])
+            }));
+        }
+        for (k, m) in masks.iter().enumerate() {
+            for limit in [0, 5, 40, usize::MAX] {
+                let (mut a, mut b) = (m.clone(), m.clone());
+                fill_holes(&mut a, limit);
+                fill_holes_whole(&mut b, limit);
+                assert_eq!(a, b, "holes, mask {k}, limit {limit}");
+            }
+            let (kept, area, dropped) = largest_component(m);
+            let (kept_w, area_w, dropped_w) = largest_whole(m);
+            assert_eq!((area, dropped), (area_w, dropped_w), "mask {k}");
+            assert_eq!(kept, kept_w, "component, mask {k}");
+        }
+    }
+
+    #[test]
+    fn square_mask_morphology_equals_the_distance_transform_one_on_binary_masks() {
+        use imageproc::distance_transform::Norm;
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        for (k, density) in [0.05, 0.3, 0.5, 0.7, 0.95].into_iter().enumerate() {
+            // Random blobs and speckle, touching every edge of the image.
+            let (w, h) = (37 + 5 * k as u32, 29 + 3 * k as u32);
+            let mask = GrayImage::from_fn(w, h, |x, y| {
+                let blob = ((x / 4 + y / 3) % 5) < 2;
+                Luma([if blob ^ (rng.random::<f64>() < density * 0.3) || x == 0 {
+                    255
+                } else {
+                    0
+                }])
+            });
+            for r in 1..=3u8 {
+                assert_eq!(
+                    grayscale_open(&mask, &Mask::square(r)),
+                    imageproc::morphology::open(&mask, Norm::LInf, r),
+                    "opening, radius {r}, mask {k}"
+                );
+                assert_eq!(
+                    grayscale_close(&mask, &Mask::square(r)),
+                    imageproc::morphology::close(&mask, Norm::LInf, r),
+                    "closing, radius {r}, mask {k}"
+                );
+            }
+        }
+        // All foreground and all background stay as they are.
+        for v in [0u8, 255] {
+            let m = GrayImage::from_pixel(20, 10, Luma([v]));
+            assert_eq!(grayscale_open(&m, &Mask::square(2)), m);
+            assert_eq!(grayscale_close(&m, &Mask::square(2)), m);
+        }
+    }
 
     /// A textured background with camera noise, and a frame with a person-like blob, its
     /// shadow and a small spurious hole.
