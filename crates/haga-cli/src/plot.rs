@@ -143,3 +143,24 @@ pub fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
         .draw()
         .map_err(pe)
 }
+
+/// Draws `points` as a line `width` pixels wide in `col`, with `label` in the legend.
+pub fn labelled_line<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    points: impl IntoIterator<Item = CT::From>,
+    col: RGBColor,
+    width: u32,
+    label: impl Into<String>,
+) -> Result<()>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+    CT::From: Clone + 'static,
+{
+    chart
+        .draw_series(LineSeries::new(points, col.stroke_width(width)))
+        .map_err(pe)?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], col));
+    Ok(())
+}

@@ -294,33 +294,76 @@ impl BackgroundModel {
     }
 }
 
-/// The bounding box of a mask's non-zero pixels, grown by one pixel on each side where the
-/// image has room: `(x, y, width, height)`; `None` for an empty mask.
+/// A mask's foreground (grey values above a threshold): how many pixels, and their bounding
+/// box grown by one pixel on each side where the image has room ([`foreground_box`]).
 ///
-/// Labelling restricted to this box sees exactly what it would on the whole image (outside
+/// Labelling restricted to the box sees exactly what it would on the whole image (outside
 /// it is background, and the one-pixel margin keeps the shapes off the box's edge), at a
 /// fraction of the pixels: a person fills about a tenth of a frame.
-pub fn foreground_box(mask: &GrayImage) -> Option<(u32, u32, u32, u32)> {
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ForegroundBox {
+    /// Foreground pixels.
+    pub pixels: usize,
+    /// The box's left column and top row in the image.
+    pub x: u32,
+    /// See `x`.
+    pub y: u32,
+    /// The box's size.
+    pub width: u32,
+    /// See `width`.
+    pub height: u32,
+    /// The image's size.
+    pub image: (u32, u32),
+}
+
+impl ForegroundBox {
+    /// The box's part of `mask` as a binary image: 255 above `threshold`, else 0.
+    pub fn binary(&self, mask: &GrayImage, threshold: u8) -> GrayImage {
+        GrayImage::from_fn(self.width, self.height, |x, y| {
+            Luma(
+                [if mask.get_pixel(x + self.x, y + self.y).0[0] > threshold {
+                    255
+                } else {
+                    0
+                }],
+            )
+        })
+    }
+
+    /// `part` (of the box's size) placed in an image of the whole image's size.
+    pub fn to_image(&self, part: &GrayImage) -> GrayImage {
+        let mut out = GrayImage::new(self.image.0, self.image.1);
+        image::imageops::replace(&mut out, part, i64::from(self.x), i64::from(self.y));
+        out
+    }
+}
+
+/// The [`ForegroundBox`] of the pixels of `mask` above `threshold`; `None` when there are none.
+pub fn foreground_box(mask: &GrayImage, threshold: u8) -> Option<ForegroundBox> {
     let (w, h) = mask.dimensions();
     let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
+    let mut pixels = 0;
     for (x, y, p) in mask.enumerate_pixels() {
-        if p.0[0] > 0 {
+        if p.0[0] > threshold {
+            pixels += 1;
             x0 = x0.min(x);
             y0 = y0.min(y);
             x1 = x1.max(x);
             y1 = y1.max(y);
         }
     }
-    if x0 == u32::MAX {
+    if pixels == 0 {
         return None;
     }
     let (x, y) = (x0.saturating_sub(1), y0.saturating_sub(1));
-    Some((
+    Some(ForegroundBox {
+        pixels,
         x,
         y,
-        (x1 + 1).min(w - 1) - x + 1,
-        (y1 + 1).min(h - 1) - y + 1,
-    ))
+        width: (x1 + 1).min(w - 1) - x + 1,
+        height: (y1 + 1).min(h - 1) - y + 1,
+        image: (w, h),
+    })
 }
 
 /// Fills background regions (8-connected foreground ⇒ 4-connected background) that do not
@@ -328,16 +371,12 @@ pub fn foreground_box(mask: &GrayImage) -> Option<(u32, u32, u32, u32)> {
 /// region touching the box's edge joins the background around the box, which reaches the
 /// image border.
 pub fn fill_holes(mask: &mut GrayImage, limit: usize) {
-    let Some((bx, by, bw, bh)) = foreground_box(mask) else {
+    let Some(b) = foreground_box(mask, 0) else {
         return; // all background: one region, on the border
     };
-    let inverted = GrayImage::from_fn(bw, bh, |x, y| {
-        Luma([if mask.get_pixel(x + bx, y + by).0[0] > 0 {
-            0
-        } else {
-            255
-        }])
-    });
+    let (bx, by, bw, bh) = (b.x, b.y, b.width, b.height);
+    let mut inverted = b.binary(mask, 0);
+    inverted.iter_mut().for_each(|v| *v = 255 - *v);
     let labels = connected_components(&inverted, Connectivity::Four, Luma([0u8]));
     let mut count: Vec<usize> = Vec::new();
     let mut border: Vec<bool> = Vec::new();
@@ -367,13 +406,19 @@ pub fn fill_holes(mask: &mut GrayImage, limit: usize) {
 /// other components were dropped. Ties go to the lowest label (the component met first in
 /// raster order), so the result is deterministic. Runs on [`foreground_box`].
 pub fn largest_component(binary: &GrayImage) -> (GrayImage, usize, usize) {
-    let (w, h) = binary.dimensions();
-    let mut kept = GrayImage::new(w, h);
-    let Some((bx, by, bw, bh)) = foreground_box(binary) else {
-        return (kept, 0, 0);
-    };
-    let crop = image::imageops::crop_imm(binary, bx, by, bw, bh).to_image();
-    let labels = connected_components(&crop, Connectivity::Eight, Luma([0u8]));
+    match foreground_box(binary, 0) {
+        None => (GrayImage::new(binary.width(), binary.height()), 0, 0),
+        Some(b) => {
+            let (kept, area, dropped) = largest_component_in(&b.binary(binary, 0));
+            (b.to_image(&kept), area, dropped)
+        }
+    }
+}
+
+/// [`largest_component`] of a binary image (0 or 255) without the bounding box: the kept
+/// component as an image of the same size, its area, the other components' count.
+pub fn largest_component_in(binary: &GrayImage) -> (GrayImage, usize, usize) {
+    let labels = connected_components(binary, Connectivity::Eight, Luma([0u8]));
     let mut counts: Vec<usize> = Vec::new();
     for p in labels.pixels() {
         let l = p.0[0] as usize;
@@ -395,13 +440,15 @@ pub fn largest_component(binary: &GrayImage) -> (GrayImage, usize, usize) {
         .filter(|&&c| c > 0)
         .count()
         .saturating_sub(1);
-    if best > 0 {
-        for (x, y, l) in labels.enumerate_pixels() {
-            if l.0[0] as usize == best {
-                kept.put_pixel(x + bx, y + by, Luma([255]));
-            }
-        }
-    }
+    let kept = GrayImage::from_fn(binary.width(), binary.height(), |x, y| {
+        Luma([
+            if best > 0 && labels.get_pixel(x, y).0[0] as usize == best {
+                255
+            } else {
+                0
+            },
+        ])
+    });
     (kept, area, dropped)
 }
 

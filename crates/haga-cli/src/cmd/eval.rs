@@ -1,7 +1,7 @@
 //! `haga eval`: an estimate against mocap ground truth (paper Eqs. 9–11, Figs. 12 and 15).
 
 use super::Context;
-use crate::plot::{Figure, colour, legend, pe, pick_dofs, png_and_svg, range_of};
+use crate::plot::{Figure, colour, labelled_line, legend, pe, pick_dofs, png_and_svg, range_of};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result};
 use haga::metrics::{Report, chosen_estimate, evaluate, reference_errors};
@@ -159,14 +159,13 @@ impl Figure for JointAngles<'_> {
                 (&c.truth[k], BLACK, "truth"),
                 (&c.estimate[k], colour(0), "estimate"),
             ] {
-                chart
-                    .draw_series(LineSeries::new(
-                        values.iter().enumerate().map(|(i, v)| (i + 1, *v)),
-                        col.stroke_width(2),
-                    ))
-                    .map_err(pe)?
-                    .label(label)
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], col));
+                labelled_line(
+                    &mut chart,
+                    values.iter().enumerate().map(|(i, v)| (i + 1, *v)),
+                    col,
+                    2,
+                    label,
+                )?;
             }
             legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         }
@@ -286,35 +285,16 @@ impl Figure for PerFrame<'_> {
             .y_desc("D (degrees, Eq. 9)")
             .draw()
             .map_err(pe)?;
-        chart
-            .draw_series(LineSeries::new(
-                r.per_frame_deg.iter().enumerate().map(|(i, e)| (i + 1, *e)),
-                RED.stroke_width(2),
-            ))
-            .map_err(pe)?
-            .label("raw")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
-        chart
-            .draw_series(LineSeries::new(
-                r.per_frame_lr_deg
-                    .iter()
-                    .enumerate()
-                    .map(|(i, e)| (i + 1, *e)),
-                BLUE.stroke_width(2),
-            ))
-            .map_err(pe)?
-            .label("left–right resolved")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
+        for (values, col, label) in [
+            (&r.per_frame_deg, RED, "raw"),
+            (&r.per_frame_lr_deg, BLUE, "left–right resolved"),
+        ] {
+            let points = values.iter().enumerate().map(|(i, e)| (i + 1, *e));
+            labelled_line(&mut chart, points, col, 2, label)?;
+        }
         if let Some((floor, mean)) = refs {
             for (v, c, l) in [(floor, GREEN, "subspace floor"), (mean, BLACK, "mean pose")] {
-                chart
-                    .draw_series(LineSeries::new(
-                        [(1, v), (r.frames.max(2), v)],
-                        c.stroke_width(1),
-                    ))
-                    .map_err(pe)?
-                    .label(l)
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c));
+                labelled_line(&mut chart, [(1, v), (r.frames.max(2), v)], c, 1, l)?;
             }
         }
         legend(&mut chart, SeriesLabelPosition::UpperLeft)?;

@@ -10,7 +10,7 @@ use super::track::{
     track_params, with_threads,
 };
 use super::{Context, write_output};
-use crate::plot::{Figure, colour, legend, pe, png_and_svg};
+use crate::plot::{Figure, colour, labelled_line, legend, pe, png_and_svg};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result, bail};
 use haga::estimate::{EstimateParams, OptimizerKind, Twins, estimate_observed};
@@ -586,14 +586,13 @@ impl Figure for SpreadFigure<'_> {
                 k => format!("x_s,{}", k - 2),
             };
             let c = colour(g);
-            chart
-                .draw_series(LineSeries::new(
-                    rounds.iter().map(|r| (r.0, r.3[g])),
-                    c.stroke_width(2),
-                ))
-                .map_err(pe)?
-                .label(label)
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c));
+            labelled_line(
+                &mut chart,
+                rounds.iter().map(|r| (r.0, r.3[g])),
+                c,
+                2,
+                label,
+            )?;
         }
         let _ = self.1;
         legend(&mut chart, SeriesLabelPosition::MiddleRight)?;

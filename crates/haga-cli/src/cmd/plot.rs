@@ -1,7 +1,7 @@
 //! `haga plot`: figures of a learned model (paper Figs. 3–4).
 
 use super::Context;
-use crate::plot::{Figure, colour, legend, pe, pick_dofs, png_and_svg, range_of};
+use crate::plot::{Figure, colour, labelled_line, legend, pe, pick_dofs, png_and_svg, range_of};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result};
 use haga::subspace::MotionSubspace;
@@ -220,14 +220,8 @@ impl Figure for OverTime<'_> {
                 .map_err(pe)?;
             for (s, &d) in self.dofs.iter().enumerate() {
                 let col = colour(s);
-                chart
-                    .draw_series(LineSeries::new(
-                        recon.iter().enumerate().map(|(i, r)| (i as f64, r[d])),
-                        col.stroke_width(2),
-                    ))
-                    .map_err(pe)?
-                    .label(sub.dof_names[d].clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col));
+                let points = recon.iter().enumerate().map(|(i, r)| (i as f64, r[d]));
+                labelled_line(&mut chart, points, col, 2, sub.dof_names[d].clone())?;
             }
             legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         }
@@ -252,14 +246,8 @@ impl Figure for OverTime<'_> {
             .map_err(pe)?;
         for k in 0..shown {
             let col = colour(k + 3);
-            chart
-                .draw_series(LineSeries::new(
-                    sub.coords.iter().enumerate().map(|(i, c)| (i as f64, c[k])),
-                    col.stroke_width(2),
-                ))
-                .map_err(pe)?
-                .label(format!("x_s,{}", k + 1))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col));
+            let points = sub.coords.iter().enumerate().map(|(i, c)| (i as f64, c[k]));
+            labelled_line(&mut chart, points, col, 2, format!("x_s,{}", k + 1))?;
         }
         legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
 

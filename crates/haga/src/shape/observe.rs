@@ -2,7 +2,7 @@
 
 use super::ShapeError;
 use super::context::{Descriptors, ShapeContextParams};
-use image::{GrayImage, Luma};
+use image::GrayImage;
 use std::path::Path;
 
 /// Parameters of [`Observation::from_mask`].
@@ -62,38 +62,18 @@ impl Observation {
             return Err(ShapeError::TooFewPoints(params.points));
         }
         let (w, h) = mask.dimensions();
-        // The foreground's bounding box, in one pass.
-        let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
-        let mut fg = 0usize;
-        for (x, y, p) in mask.enumerate_pixels() {
-            if p.0[0] > params.threshold {
-                fg += 1;
-                x0 = x0.min(x);
-                y0 = y0.min(y);
-                x1 = x1.max(x);
-                y1 = y1.max(y);
-            }
-        }
-        if fg == 0 {
+        // Labelling and border following run on the foreground's bounding box with one
+        // pixel of background around it (`segment::foreground_box`): exactly what they would
+        // see on the whole image, in the same raster order, at a fraction of the pixels.
+        let Some(fg) = crate::segment::foreground_box(mask, params.threshold) else {
             return Err(ShapeError::EmptyMask(params.threshold));
-        }
-        if fg == (w as usize) * (h as usize) {
+        };
+        if fg.pixels == (w as usize) * (h as usize) {
             return Err(ShapeError::FullMask);
         }
-        // Labelling and border following run on that box with one pixel of background
-        // around it (where the image has room; beyond its edge counts as background anyway),
-        // so they see exactly what they would on the whole image, in the same raster order,
-        // at a fraction of the pixels: a person fills about a tenth of a 320 × 240 frame.
-        let (cx, cy) = (x0.saturating_sub(1), y0.saturating_sub(1));
-        let (cw, ch) = ((x1 + 1).min(w - 1) - cx + 1, (y1 + 1).min(h - 1) - cy + 1);
-        let binary = GrayImage::from_fn(cw, ch, |x, y| {
-            Luma([if mask.get_pixel(x + cx, y + cy).0[0] > params.threshold {
-                255
-            } else {
-                0
-            }])
-        });
-        let (kept_box, area, dropped) = crate::segment::largest_component(&binary);
+        let (cx, cy) = (fg.x, fg.y);
+        let (kept_box, area, dropped) =
+            crate::segment::largest_component_in(&fg.binary(mask, params.threshold));
         // Border following (Suzuki–Abe) gives the outer contour and every hole.
         let contours = imageproc::contours::find_contours::<i32>(&kept_box);
         let (ox, oy) = (cx as f32 + 0.5, cy as f32 + 0.5);
@@ -142,11 +122,7 @@ impl Observation {
             area,
             dropped_components: dropped,
             boundary_length,
-            mask: {
-                let mut kept = GrayImage::new(w, h);
-                image::imageops::replace(&mut kept, &kept_box, i64::from(cx), i64::from(cy));
-                kept
-            },
+            mask: fg.to_image(&kept_box),
         })
     }
 }
