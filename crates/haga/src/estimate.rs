@@ -123,6 +123,22 @@ impl Default for EstimateParams {
     }
 }
 
+impl EstimateParams {
+    /// Checks the search bounds: the pitch and roll half-ranges and the coordinate margin
+    /// must be finite and not negative.
+    pub fn check(&self) -> Result<(), OptimError> {
+        let ok = |v: f64| v.is_finite() && v >= 0.0;
+        if !(ok(self.pitch_deg) && ok(self.roll_deg) && ok(self.margin)) {
+            return Err(OptimError::InvalidParameter(format!(
+                "pitch and roll half-ranges and the coordinate margin must be finite and not \
+                 negative (got {}°, {}°, {})",
+                self.pitch_deg, self.roll_deg, self.margin
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// Errors of pose estimation.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -300,6 +316,7 @@ fn restart_setup<'a, R: Rng + ?Sized>(
     if params.budget < runs {
         return Err(EstimateError::NoBudget);
     }
+    params.check()?;
     let space = pose_space(subspace, params);
     let fitness = Fitness::new(subspace, observation, params.fitness);
     let seeds = if runs > 1 {
@@ -441,6 +458,25 @@ mod tests {
             assert_eq!(k.name().parse::<OptimizerKind>().unwrap(), k);
         }
         assert!("simplex".parse::<OptimizerKind>().is_err());
+    }
+
+    #[test]
+    fn search_bounds_are_checked() {
+        assert!(EstimateParams::default().check().is_ok());
+        for (pitch, roll, margin) in [
+            (-1.0, 30.0, 0.1),
+            (30.0, f64::NAN, 0.1),
+            (30.0, 30.0, -0.1),
+            (f64::INFINITY, 30.0, 0.1),
+        ] {
+            let p = EstimateParams {
+                pitch_deg: pitch,
+                roll_deg: roll,
+                margin,
+                ..EstimateParams::default()
+            };
+            assert!(p.check().is_err(), "{pitch}, {roll}, {margin} accepted");
+        }
     }
 
     #[test]

@@ -223,6 +223,27 @@ fn cycles_in_the_hierarchy() {
 }
 
 #[test]
+fn a_bone_left_out_of_the_hierarchy_names_its_block() {
+    // lhipjoint no longer hangs from root, and nothing else holds it.
+    let text = asf07().replacen(
+        "root lhipjoint rhipjoint lowerback",
+        "root rhipjoint lowerback",
+        1,
+    );
+    let e = asf_err(&text);
+    assert!(
+        matches!(&e.kind, MocapErrorKind::Disconnected(b) if b == "lhipjoint"),
+        "{e}"
+    );
+    // The line of the bone's `begin`: the one before `id 1` (lhipjoint is bone 1).
+    assert_eq!(e.line, Some(line_of(&text, "id 1") - 1), "{e}");
+    assert_eq!(
+        text.lines().nth(e.line.unwrap() - 1).map(str::trim),
+        Some("begin")
+    );
+}
+
+#[test]
 fn amc_of_another_skeleton() {
     // A skeleton with other bones (a two-bone arm) cannot read a CMU motion.
     let arm = ":version 1.10\n:name ARM\n:units\n  mass 1.0\n  length 1.0\n  angle deg\n\
@@ -293,4 +314,132 @@ fn errors_name_the_file() {
     let e = Skeleton::from_asf_file(dir.path().join("missing.asf")).unwrap_err();
     assert!(matches!(e.kind, MocapErrorKind::Io(_)));
     assert!(e.to_string().contains("missing.asf"));
+}
+
+/// Edits of a real file, as (operation, line, token, argument) indices: delete a line,
+/// duplicate it elsewhere, swap two lines, cut a line short, or replace or insert a token
+/// from a list of troublemakers.
+fn mutate(text: &str, edits: &[(u8, usize, usize, usize)]) -> String {
+    const TOKENS: &[&str] = &[
+        "",
+        "-",
+        "1e400",
+        "nan",
+        "inf",
+        "-inf",
+        "0",
+        "-1",
+        "2147483648",
+        "18446744073709551616",
+        "1,5",
+        "root",
+        "begin",
+        "end",
+        ":bonedata",
+        ":hierarchy",
+        ":root",
+        "dof",
+        "limits",
+        "(",
+        ")",
+        "axis",
+        "XYZ",
+        "rx",
+        "tx",
+        "name",
+        "length",
+        "lfemur",
+        ":DEGREES",
+        "angle",
+        "rad",
+        "order",
+        "1e-320",
+        "#",
+    ];
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    for &(op, a, b, c) in edits {
+        if lines.is_empty() {
+            break;
+        }
+        let i = a % lines.len();
+        match op % 6 {
+            0 => {
+                lines.remove(i);
+            }
+            1 => {
+                let l = lines[i].clone();
+                lines.insert(b % lines.len(), l);
+            }
+            2 => {
+                let j = b % lines.len();
+                lines.swap(i, j);
+            }
+            3 => {
+                let cut = lines[i].char_indices().nth(c % 16).map_or(0, |(p, _)| p);
+                lines[i].truncate(cut);
+            }
+            _ => {
+                let mut toks: Vec<&str> = lines[i].split_whitespace().collect();
+                let t = TOKENS[c % TOKENS.len()];
+                if toks.is_empty() || op % 6 == 5 {
+                    toks.insert(b % (toks.len() + 1), t);
+                } else {
+                    let k = b % toks.len();
+                    toks[k] = t;
+                }
+                lines[i] = toks.join(" ");
+            }
+        }
+    }
+    lines.join("\n")
+}
+
+/// Errors about one line must name a line of the text.
+fn check_line(e: &MocapError, text: &str) {
+    let lines = text.lines().count();
+    match e.kind {
+        MocapErrorKind::Empty | MocapErrorKind::NoFrames | MocapErrorKind::Binary => {}
+        MocapErrorKind::Syntax(ref m) if m.contains("no `:root` section") => {}
+        _ => {
+            let l = e.line.unwrap_or_else(|| panic!("no line in `{e}`"));
+            assert!((1..=lines).contains(&l), "line {l} of {lines}: {e}");
+        }
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
+
+    /// Edited real files never panic the readers, the forward kinematics or the writers, and
+    /// every error about a line names one.
+    #[test]
+    fn edited_real_files_give_errors_not_panics(
+        asf_edits in proptest::collection::vec((0u8..6, 0usize..10_000, 0usize..64, 0usize..64), 1..4),
+        amc_edits in proptest::collection::vec((0u8..6, 0usize..10_000, 0usize..64, 0usize..64), 1..4),
+    ) {
+        let amc: String = amc07().lines().take(3 + 30 * 30).map(|l| format!("{l}\n")).collect();
+        let skel = skel07();
+        let asf = mutate(&asf07(), &asf_edits);
+        match Skeleton::from_asf_str(&asf) {
+            Ok(s) => {
+                let _ = s.to_asf_string();
+                if let Ok(m) = Motion::from_amc_str(&amc, &s) {
+                    let k = haga::kinematics::Kinematics::new(&s);
+                    let mut out = haga::kinematics::JointPositions::default();
+                    m.frames.iter().for_each(|p| k.forward(p, &mut out));
+                    let _ = haga::mocap::bvh::to_bvh_string(&s, &m, haga::mocap::bvh::BvhOptions::centimetres(&s));
+                }
+            }
+            Err(e) => check_line(&e, &asf),
+        }
+        let edited = mutate(&amc, &amc_edits);
+        match Motion::from_amc_str(&edited, &skel) {
+            Ok(m) => {
+                let text = m.to_amc_string(&skel).unwrap();
+                let back = Motion::from_amc_str(&text, &skel).unwrap();
+                proptest::prop_assert_eq!(back.frames.len(), m.frames.len());
+            }
+            Err(e) => check_line(&e, &edited),
+        }
+    }
 }

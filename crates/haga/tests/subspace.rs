@@ -311,6 +311,17 @@ fn model_file_round_trips_and_rejects_bad_files() {
     assert!(bad(&|w| w["mean"].as_array_mut().unwrap().truncate(10)).contains("mean"));
     assert!(bad(&|w| w["labels"][0] = 9.into()).contains("labels"));
     assert!(bad(&|w| w["skeleton_asf"] = "garbage".into()).contains("skeleton"));
+    // A coordinate range upside down, or wider than any float: the searches clamp to it.
+    let lo = v["coord_max"][1].as_f64().unwrap() + 1.0;
+    assert!(bad(&|w| w["coord_min"][1] = lo.into()).contains("coord_min ≤ coord_max"));
+    assert!(
+        bad(&|w| {
+            w["coord_min"][0] = (-1e308).into();
+            w["coord_max"][0] = 1e308.into();
+        })
+        .contains("finite width")
+    );
+    assert!(bad(&|w| w["coord_std"][2] = (-1.0).into()).contains("coord_std ≥ 0"));
     assert!(
         bad(&|w| {
             w.as_object_mut().unwrap().remove("centres");

@@ -300,6 +300,8 @@ impl Skeleton {
             AngleUnit::Radians => v.to_degrees(),
         };
         let mut bones = Vec::with_capacity(drafts.len());
+        // Where each bone's block begins, for errors about the bone as a whole.
+        let bone_lines: Vec<usize> = drafts.iter().map(|d| d.line).collect();
         let mut by_name: HashMap<String, usize> = HashMap::new();
         for d in drafts {
             let ln = d.line;
@@ -408,11 +410,14 @@ impl Skeleton {
         }
         if let Some(b) = (0..bones.len()).find(|&b| !seen[b]) {
             let name = bones[b].name.clone();
-            return Err(MocapError::whole(if has_parent[b] {
-                MocapErrorKind::HierarchyCycle(format!("`{name}` lies on a cycle"))
-            } else {
-                MocapErrorKind::Disconnected(name)
-            }));
+            return Err(MocapError::at(
+                bone_lines[b],
+                if has_parent[b] {
+                    MocapErrorKind::HierarchyCycle(format!("`{name}` lies on a cycle"))
+                } else {
+                    MocapErrorKind::Disconnected(name)
+                },
+            ));
         }
 
         Ok(Skeleton {

@@ -122,7 +122,7 @@ impl MotionSubspace {
         let m = f.dim;
         let t = f.coords.len();
         let k = f.centres.len();
-        let checks: [(bool, String); 14] = [
+        let checks: [(bool, String); 15] = [
             (m >= 1, "dim must be at least 1".into()),
             (
                 f.mean.len() == n,
@@ -180,6 +180,16 @@ impl MotionSubspace {
                 "frames must give one source per training frame".into(),
             ),
             (all_finite(&f), "every number must be finite".into()),
+            (
+                f.coord_min
+                    .iter()
+                    .zip(&f.coord_max)
+                    .all(|(&lo, &hi)| lo <= hi && (hi - lo).is_finite())
+                    && f.coord_std.iter().all(|&s| s >= 0.0),
+                "every coordinate range needs coord_min ≤ coord_max (a finite width) and a \
+                 spread coord_std ≥ 0"
+                    .into(),
+            ),
         ];
         if let Some((_, msg)) = checks.into_iter().find(|(ok, _)| !ok) {
             return Err(bad(msg));

@@ -317,7 +317,7 @@ impl TrackParams {
         if self.flip_margin.is_nan() || self.flip_margin < 0.0 {
             return bad("the flip margin must not be negative (∞: never flip)");
         }
-        Ok(())
+        self.init.check()
     }
 }
 
@@ -2039,6 +2039,17 @@ mod tests {
                 ..TrackParams::default()
             };
             assert!(p.check().is_err(), "fusion threshold {d} accepted");
+        }
+        // The initialisation's search bounds: a negative half-range used to reach a clamp
+        // with its ends swapped (a panic).
+        for (pitch, margin) in [(-1.0, 0.1), (f64::NAN, 0.1), (30.0, -0.5)] {
+            let mut p = TrackParams::default();
+            p.init.pitch_deg = pitch;
+            p.init.margin = margin;
+            assert!(
+                p.check().is_err(),
+                "pitch {pitch}, margin {margin} accepted"
+            );
         }
         assert!(TrackParams::default().check().is_ok());
     }
