@@ -317,3 +317,36 @@ fn view_rotation_maps_the_camera_to_the_fitness_frame() {
     assert!((fz - nalgebra::Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
     assert_eq!(seen.root_translation, [0.0; 3]);
 }
+
+#[test]
+fn bad_views_are_named_errors() {
+    let (s, m) = load("07", "07_01");
+    let frames = &m.frames[..4];
+    let err = |view: ViewParams| sequence_camera(&s, frames, &view).unwrap_err().to_string();
+    let e = err(ViewParams {
+        pitch_deg: 120.0,
+        ..ViewParams::default()
+    });
+    assert!(e.contains("elevation"), "{e}");
+    let e = err(ViewParams {
+        yaw_deg: f64::NAN,
+        ..ViewParams::default()
+    });
+    assert!(e.contains("azimuth"), "{e}");
+    let e = err(ViewParams {
+        focal_px: Some(0.0),
+        ..ViewParams::default()
+    });
+    assert!(e.contains("focal length"), "{e}");
+    let e = err(ViewParams {
+        size: (0, 240),
+        ..ViewParams::default()
+    });
+    assert!(e.contains("image size 0x240"), "{e}");
+    // Looking straight down is allowed.
+    let view = ViewParams {
+        pitch_deg: 90.0,
+        ..ViewParams::default()
+    };
+    assert!(sequence_camera(&s, frames, &view).is_ok());
+}

@@ -115,25 +115,34 @@ impl Camera {
     }
 
     fn check(&self) -> Result<(), RenderError> {
-        let ok = self.width > 0
-            && self.height > 0
-            && self.width <= 8192
-            && self.height <= 8192
-            && self.focal.is_finite()
-            && self.focal > 0.0
-            && self
-                .position
-                .iter()
-                .chain(&self.target)
-                .all(|v| v.is_finite())
-            && (Vector3::from(self.target) - Vector3::from(self.position)).norm() > 1e-9;
-        if ok {
-            Ok(())
-        } else {
-            Err(RenderError::InvalidParameter(format!(
-                "bad camera {self:?}"
-            )))
+        let bad = |m: String| Err(RenderError::InvalidParameter(m));
+        if !(1..=8192).contains(&self.width) || !(1..=8192).contains(&self.height) {
+            return bad(format!(
+                "image size {}x{}: each side must be 1..8192 pixels",
+                self.width, self.height
+            ));
         }
+        if !(self.focal.is_finite() && self.focal > 0.0) {
+            return bad(format!(
+                "focal length must be positive and finite, got {} pixels",
+                self.focal
+            ));
+        }
+        if !self
+            .position
+            .iter()
+            .chain(&self.target)
+            .all(|v| v.is_finite())
+        {
+            return bad(format!(
+                "camera position {:?} and target {:?} must be finite",
+                self.position, self.target
+            ));
+        }
+        if (Vector3::from(self.target) - Vector3::from(self.position)).norm() <= 1e-9 {
+            return bad("the camera sits on the point it looks at".into());
+        }
+        Ok(())
     }
 }
 
@@ -559,6 +568,12 @@ pub fn sequence_camera(
         return Err(RenderError::InvalidParameter(format!(
             "camera distance must be positive, got {}",
             view.distance_m
+        )));
+    }
+    if !(view.pitch_deg.abs() <= 90.0 && view.yaw_deg.is_finite()) {
+        return Err(RenderError::InvalidParameter(format!(
+            "camera elevation must lie in −90°…90° and the azimuth be finite, got {}° and {}°",
+            view.pitch_deg, view.yaw_deg
         )));
     }
     let heading = average_heading(skeleton, poses);
