@@ -146,6 +146,11 @@ fn estimate_track_and_eval_work_end_to_end() {
     track(d, "frames", "bad", &["--scan-spacing=-3"])
         .code(2)
         .stderr(predicate::str::contains("spacing"));
+    // Flips need one winning frame of the twin by default; 0 frames is refused.
+    assert_eq!(s["flip_frames"], 1);
+    track(d, "frames", "bad", &["--flip-frames", "0"])
+        .code(2)
+        .stderr(predicate::str::contains("--flip-frames"));
     // Left–right relabelling: on by default (its switch cost and count recorded, one CSV
     // column per frame), off on request with the same tracks; a negative cost is an error.
     let csv_mirrored = |out: &str| -> usize {

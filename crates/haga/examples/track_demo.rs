@@ -122,6 +122,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "cells" => tp.init.fitness.outline.cells = x as usize,
             "iso" => tp.init.fitness.outline.iso_sigmas = x,
             "flip" => tp.flip_margin = x,
+            "flipk" => tp.flip_frames = x as usize,
             "reinit" => tp.reinit_factor = x,
             _ => return Err(format!("unknown key {k}").into()),
         }

@@ -177,6 +177,10 @@ pub struct SearchArgs {
     /// 0.05; `inf`: never, as with `--paper`).
     #[arg(long, value_name = "FRACTION")]
     pub flip_margin: Option<f64>,
+    /// Consecutive frames on which the depth twin must win (by `--flip-margin`) before it
+    /// replaces the estimate (default 1).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub flip_frames: Option<u32>,
 }
 
 /// `--tracks N > 1` asked for together with `--adapt` (adaptation runs one track) is an error.
@@ -218,6 +222,7 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p.fuse_tracks = search.fuse_tracks.unwrap_or(p.fuse_tracks);
     p.scan_spacing_deg = search.scan_spacing.unwrap_or(p.scan_spacing_deg);
     p.flip_margin = search.flip_margin.unwrap_or(p.flip_margin);
+    p.flip_frames = search.flip_frames.map_or(p.flip_frames, |k| k as usize);
     p
 }
 
@@ -714,6 +719,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         "camera_distance_body_heights": params.init.fitness.outline.distance,
         "scan_spacing_deg": params.scan_spacing_deg,
         "flip_margin": margin_json(params.flip_margin),
+        "flip_frames": params.flip_frames,
         "scan_poses": haga::track::scan_poses(&model, params.scan_spacing_deg).len(),
     });
     let (mut tracked, used_model) = if args.adapt {

@@ -78,7 +78,8 @@
 //!   over 90 held-out runs, paired: the same tracks with and without the twin start).
 //! * **Left–right flips**: each frame the depth twin of the estimate ([`Twins`]) is scored
 //!   too and taken only when its cost is lower by more than `flip_margin` (relative), so
-//!   temporal consistency wins ties; flips are counted.
+//!   temporal consistency wins ties, and (with `flip_frames` > 1) only once it has won on
+//!   that many consecutive frames; flips are counted.
 //! * **Parallelism**: the independent tracks run concurrently, and the candidates of one
 //!   generation are evaluated in parallel (rayon); every random number is drawn before, on
 //!   the track's own RNG, so results do not depend on the thread count.
@@ -157,6 +158,8 @@ pub struct TrackParams {
     pub reinit_window: usize,
     /// Relative cost margin a depth twin must win by to replace the estimate (∞: never).
     pub flip_margin: f64,
+    /// Consecutive frames on which the depth twin must win before it replaces the estimate.
+    pub flip_frames: usize,
     /// Weight of the temporal prior: candidates are selected by their cost plus this ×
     /// their mean squared distance from the frame's prediction in step-length units
     /// (0: none, the paper).
@@ -217,6 +220,7 @@ impl Default for TrackParams {
             reinit_factor: 2.0,
             reinit_window: 9,
             flip_margin: 0.05,
+            flip_frames: 1,
             temporal_prior: 0.5,
             hypotheses: 1,
             probe_frames: 10,
@@ -259,6 +263,7 @@ impl TrackParams {
             fuse_tracks: false,
             reinit_factor: f64::INFINITY,
             flip_margin: f64::INFINITY,
+            flip_frames: 1,
             ..Self::default()
         }
     }
@@ -317,7 +322,26 @@ impl TrackParams {
         if self.flip_margin.is_nan() || self.flip_margin < 0.0 {
             return bad("the flip margin must not be negative (∞: never flip)");
         }
+        if self.flip_frames == 0 {
+            return bad("a flip needs the twin to win on at least one frame (flip_frames ≥ 1)");
+        }
         self.init.check()
+    }
+}
+
+/// Whether the depth twin replaces the estimate now: it has won (`twin_wins`) on `frames`
+/// consecutive frames, counted in `streak` (reset by a loss and by the flip itself).
+fn flip_now(streak: &mut usize, twin_wins: bool, frames: usize) -> bool {
+    if !twin_wins {
+        *streak = 0;
+        return false;
+    }
+    *streak += 1;
+    if *streak >= frames {
+        *streak = 0;
+        true
+    } else {
+        false
     }
 }
 
@@ -348,6 +372,7 @@ pub struct Tracker<'a> {
     state: Option<Vec<f64>>,
     previous: Option<Vec<f64>>,
     recent: Vec<f64>,
+    flip_streak: usize,
     pool: std::cell::RefCell<Vec<FitnessBuffers>>,
     frames_ahead: usize,
     prediction: Option<Vec<f64>>,
@@ -1007,6 +1032,7 @@ impl<'a> Tracker<'a> {
             state: None,
             previous: None,
             recent: Vec::new(),
+            flip_streak: 0,
             pool: std::cell::RefCell::new(Vec::new()),
             frames_ahead: (ratio.round() as usize).max(1),
             prediction: None,
@@ -1030,6 +1056,7 @@ impl<'a> Tracker<'a> {
         self.clamp(&mut x);
         self.state = Some(x);
         self.previous = None;
+        self.flip_streak = 0;
     }
 
     /// The diagonal of the step matrix `C`.
@@ -1448,7 +1475,7 @@ impl<'a> Tracker<'a> {
             let limit = Self::limit_for(threshold, 0.0);
             let tc = self.costs_within(&fitness, std::slice::from_ref(&t), &[limit])[0];
             evals += 1;
-            if tc < threshold {
+            if flip_now(&mut self.flip_streak, tc < threshold, p.flip_frames) {
                 x = t;
                 cost = tc;
                 flipped = true;
@@ -1641,6 +1668,31 @@ mod tests {
             assert!(b.frames[0].estimate.evaluations > a.frames[0].estimate.evaluations);
         }
         assert!(!TrackParams::paper().twin_start);
+    }
+
+    #[test]
+    fn a_flip_waits_for_flip_frames_consecutive_wins_of_the_twin() {
+        let decide = |k: usize, wins: &[bool]| {
+            let mut streak = 0;
+            wins.iter()
+                .map(|&w| flip_now(&mut streak, w, k))
+                .collect::<Vec<_>>()
+        };
+        let wins = [true, false, true, true, true, false, true, true];
+        assert_eq!(decide(1, &wins), wins);
+        assert_eq!(
+            decide(2, &wins),
+            [false, false, false, true, false, false, false, true]
+        );
+        assert_eq!(
+            decide(3, &wins),
+            [false, false, false, false, true, false, false, false]
+        );
+        let p = TrackParams {
+            flip_frames: 0,
+            ..TrackParams::default()
+        };
+        assert!(p.check().is_err());
     }
 
     #[test]
