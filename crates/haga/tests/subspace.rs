@@ -360,3 +360,76 @@ proptest! {
         }
     }
 }
+
+/// An observation of 07_01's frame 40 (side view), once.
+fn side_view() -> &'static haga::shape::Observation {
+    use haga::render::silhouette::{SilhouetteRenderer, ViewParams, sequence_camera, staged_pose};
+    static O: OnceLock<haga::shape::Observation> = OnceLock::new();
+    O.get_or_init(|| {
+        let (s, m, _) = walk();
+        let (cam, _) = sequence_camera(s, &m.frames, &ViewParams::default()).unwrap();
+        let mask = SilhouetteRenderer::new(s)
+            .render(&staged_pose(&m.frames[40], true), &cam)
+            .unwrap();
+        haga::shape::Observation::from_mask(&mask, &Default::default()).unwrap()
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// A model file with numbers replaced (out of range, huge, negative, indices past the
+    /// end) or array entries dropped either fails to load with an error, or loads and then
+    /// estimates and tracks without panicking (session 17: an upside-down coordinate range
+    /// used to load and panic the tracker).
+    #[test]
+    fn edited_model_files_load_with_errors_or_run(
+        edits in proptest::collection::vec((0usize..12, 0usize..400, 0usize..64, 0usize..10), 1..3)
+    ) {
+        const KEYS: [&str; 12] = [
+            "coord_min", "coord_max", "coord_std", "mean", "basis", "centres", "coords",
+            "singular_values", "cumulative_variance", "labels", "key_frames", "dim",
+        ];
+        const VALUES: [f64; 10] = [0.0, -1.0, 1e308, -1e308, 1e-320, 1e6, -1e6, 316.0, 3.0, 0.5];
+        let (_, _, sub) = walk();
+        let mut v: serde_json::Value = serde_json::from_str(&sub.to_json_string()).unwrap();
+        for &(key, i, j, val) in &edits {
+            let x = VALUES[val];
+            let slot = &mut v[KEYS[key]];
+            let target = match slot {
+                serde_json::Value::Array(a) if !a.is_empty() => {
+                    let n = a.len();
+                    match &mut a[i % n] {
+                        serde_json::Value::Array(row) if !row.is_empty() => {
+                            if j == 0 {
+                                row.pop();
+                                continue;
+                            }
+                            let m = row.len();
+                            &mut row[j % m]
+                        }
+                        other => other,
+                    }
+                }
+                other => other,
+            };
+            *target = serde_json::json!(x);
+        }
+        let Ok(edited) = MotionSubspace::from_json_str(&v.to_string()) else {
+            return Ok(());
+        };
+        let obs = side_view();
+        let params = haga::estimate::EstimateParams { budget: 60, ..Default::default() };
+        let _ = haga::estimate::estimate(&edited, obs, &params, &mut rng(2));
+        let mut tp = haga::track::TrackParams::default();
+        tp.init.budget = 60;
+        tp.init.restarts = 1;
+        tp.tracks = 1;
+        if let Ok(mut tracker) = haga::track::Tracker::new(&edited, tp) {
+            let mut r = rng(3);
+            for _ in 0..2 {
+                let _ = tracker.step(obs, &mut r);
+            }
+        }
+    }
+}
