@@ -3,7 +3,9 @@
 //! The skeleton is embedded as ASF text (so a model is self-contained and the skeleton goes
 //! through the same validating parser as any ASF file). Every array is checked on loading:
 //! lengths against `dim` and the DOF table, labels against the centres, the cumulative
-//! variance against the singular values, and all numbers finite.
+//! variance against the singular values, all numbers finite, and every coordinate range
+//! ordered (`coord_min ≤ coord_max`, a finite width, `coord_std ≥ 0`: the searches clamp to
+//! these ranges).
 
 use super::{FrameRef, MotionSubspace, SubspaceError, TrainingSource};
 use crate::mocap::Skeleton;
