@@ -97,6 +97,16 @@ pub fn png_and_svg(stem: &Path, size: (u32, u32), fig: &impl Figure) -> Result<V
     Ok(vec![png, svg])
 }
 
+/// A white page with a title across its top (22 px), and the area below it for the panels
+/// of a multi-panel figure.
+pub fn titled_page<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> Result<DrawingArea<DB, Shift>> {
+    root.fill(&WHITE).map_err(pe)?;
+    root.titled(title, ("sans-serif", 22)).map_err(pe)
+}
+
 /// Turns a plotters error into anyhow.
 pub fn pe<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("plotting: {e:?}")

@@ -335,8 +335,8 @@ mod tests {
         // Mean over the DOFs is μ_seq (Eq. 9 averaged over the frames).
         let mean: f64 = r.per_dof_deg.iter().map(|d| d.1).sum::<f64>() / r.per_dof_deg.len() as f64;
         assert!((mean - r.mu_seq_deg).abs() < 1e-9);
-        // The same offset on a mirrored estimate: the report picks the mirror, and then the
-        // offset shows on the other knee.
+        // The same estimate mirrored (the offset now on the right knee): the report picks
+        // its mirror, which puts the offset back on the left knee.
         let mirror = Mirror::new(&s).unwrap();
         let est_m: Vec<Pose> = est.iter().map(|p| mirror.mirror_pose(p)).collect();
         let r = evaluate(&s, &truth, &est_m).unwrap();

@@ -1,7 +1,9 @@
 //! `haga eval`: an estimate against mocap ground truth (paper Eqs. 9–11, Figs. 12 and 15).
 
 use super::Context;
-use crate::plot::{Figure, colour, labelled_line, legend, pe, pick_dofs, png_and_svg, range_of};
+use crate::plot::{
+    Figure, colour, labelled_line, legend, pe, pick_dofs, png_and_svg, range_of, titled_page,
+};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result};
 use haga::metrics::{Report, chosen_estimate, evaluate, reference_errors};
@@ -108,20 +110,17 @@ struct JointAngles<'a>(&'a Curves);
 impl Figure for JointAngles<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
         let c = self.0;
-        root.fill(&WHITE).map_err(pe)?;
-        let root = root
-            .titled(
-                &format!(
-                    "Joint angles over the frames: truth and {}",
-                    if c.mirrored {
-                        "the left–right mirrored estimate (the one compared)"
-                    } else {
-                        "the estimate"
-                    }
-                ),
-                ("sans-serif", 22),
-            )
-            .map_err(pe)?;
+        let root = titled_page(
+            root,
+            &format!(
+                "Joint angles over the frames: truth and {}",
+                if c.mirrored {
+                    "the left–right mirrored estimate (the one compared)"
+                } else {
+                    "the estimate"
+                }
+            ),
+        )?;
         let n = c.names.len();
         if n == 0 {
             return Ok(());

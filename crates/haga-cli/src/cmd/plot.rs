@@ -1,7 +1,9 @@
 //! `haga plot`: figures of a learned model (paper Figs. 3–4).
 
 use super::Context;
-use crate::plot::{Figure, colour, labelled_line, legend, pe, pick_dofs, png_and_svg, range_of};
+use crate::plot::{
+    Figure, colour, labelled_line, legend, pe, pick_dofs, png_and_svg, range_of, titled_page,
+};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result};
 use haga::subspace::MotionSubspace;
@@ -75,13 +77,10 @@ struct Manifold<'a>(&'a MotionSubspace);
 impl Figure for Manifold<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
         let sub = self.0;
-        root.fill(&WHITE).map_err(pe)?;
-        let root = root
-            .titled(
-                &format!("Training manifold in the subspace: {}", model_title(sub)),
-                ("sans-serif", 22),
-            )
-            .map_err(pe)?;
+        let root = titled_page(
+            root,
+            &format!("Training manifold in the subspace: {}", model_title(sub)),
+        )?;
         let pairs: Vec<(usize, usize)> = match sub.dim() {
             1 => vec![(0, 0)],
             2 => vec![(0, 1)],
@@ -188,13 +187,10 @@ impl Figure for OverTime<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
         let sub = self.sub;
         let n = sub.coords.len();
-        root.fill(&WHITE).map_err(pe)?;
-        let root = root
-            .titled(
-                &format!("Over the training frames: {}", model_title(sub)),
-                ("sans-serif", 22),
-            )
-            .map_err(pe)?;
+        let root = titled_page(
+            root,
+            &format!("Over the training frames: {}", model_title(sub)),
+        )?;
         let (top, rest) = root.split_vertically(380);
         let (mid, bottom) = rest.split_vertically(260);
         let frames = 0f64..(n.max(2) - 1) as f64;

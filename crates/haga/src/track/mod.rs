@@ -263,7 +263,6 @@ impl TrackParams {
             fuse_tracks: false,
             reinit_factor: f64::INFINITY,
             flip_margin: f64::INFINITY,
-            flip_frames: 1,
             ..Self::default()
         }
     }
