@@ -146,6 +146,29 @@ fn estimate_track_and_eval_work_end_to_end() {
     track(d, "frames", "bad", &["--scan-spacing=-3"])
         .code(2)
         .stderr(predicate::str::contains("spacing"));
+    // The fitness body's thickness: the calibrated factors by default (recorded); the table's
+    // body on request gives another track; a wrong count or a factor out of range is refused.
+    let scale = |out: &str| -> Vec<f64> {
+        let v = summary(out)["body_part_scale"].clone();
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f.as_f64().unwrap())
+            .collect()
+    };
+    assert_eq!(scale("h1"), haga::render::body::CALIBRATED_SCALE.to_vec());
+    let table = ["--body-scale", "1,1,1,1,1,1"];
+    track(d, "frames", "tb", &probed("1", &table)).success();
+    assert_eq!(scale("tb"), vec![1.0; 6]);
+    assert_ne!(summary("tb")["track_costs"], s["track_costs"]);
+    for (bad, says) in [
+        ("1,1,1", "takes 6 factors"),
+        ("1,1,0,1,1,1", "thighs factor"),
+    ] {
+        track(d, "frames", "bad", &["--body-scale", bad])
+            .code(2)
+            .stderr(predicate::str::contains(says));
+    }
     // Flips need one winning frame of the twin by default; 0 frames is refused.
     assert_eq!(s["flip_frames"], 1);
     track(d, "frames", "bad", &["--flip-frames", "0"])

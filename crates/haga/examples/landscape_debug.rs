@@ -3,7 +3,7 @@
 //!
 //! Run: `cargo run --release -p haga --example landscape_debug -- NOISE [COST]` with COST
 //! `paper` (default), `symmetric` or `assignment`; `CELLS`, `ISO` and `DIST` change the
-//! outline's grid, iso level and camera distance, `POINTS` the number of points of both
+//! outline's grid, iso level and camera distance, `BODY` its part scales, `POINTS` the number of points of both
 //! shapes, `ROUTER` the shape contexts' outer radial edge, `ANGULAR` and `RADIAL` their bins.
 use haga::mocap::{Motion, Skeleton};
 use haga::shape::landscape::{LandscapeParams, landscape};
@@ -38,6 +38,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Some(v) = env("DIST") {
         params.fitness.outline.distance = v;
+    }
+    // BODY="f f f f f f": the fitness body's part scales (render::body::BODY_PARTS).
+    if let Ok(v) = std::env::var("BODY") {
+        for (d, x) in params
+            .fitness
+            .outline
+            .part_scale
+            .iter_mut()
+            .zip(v.split_whitespace())
+        {
+            *d = x.parse()?;
+        }
     }
     // Shape-context variants: POINTS (both shapes), ROUTER (outer radial edge).
     if let Some(v) = env("POINTS") {

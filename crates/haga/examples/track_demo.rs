@@ -22,6 +22,14 @@
 //! as `haga track --relabel-switch`; this example does not relabel otherwise), `BONES=1`
 //! prints the per-bone errors, `SKEL=35.asf` puts the fitness body on another skeleton's
 //! bone lengths (a study of proportions, not a way to track).
+//! The fitness body's thickness: `s0=…` to `s5=…` set its part scales
+//! (`haga::render::body::BODY_PARTS`; `s0=1 … s5=1` is the radius table's body). Three
+//! diagnostics of what the body costs: `CALIB=R` tracks, fits the six scales to 12 frames
+//! with the tracked poses held fixed, and re-tracks, R times, printing each round (how the
+//! default scales were found); `CRIME=1` draws the test silhouettes with the fitness's own
+//! body instead of the independent renderer (an upper bound of what a perfect body model
+//! would gain, never a test of the method); `VOL=f` draws them with every radius of the
+//! test body times `f` (a person of another build).
 
 use haga::metrics::{evaluate, reference_errors};
 use haga::mocap::{Motion, Skeleton};
@@ -121,6 +129,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "dist" => tp.init.fitness.outline.distance = x,
             "cells" => tp.init.fitness.outline.cells = x as usize,
             "iso" => tp.init.fitness.outline.iso_sigmas = x,
+            "s0" | "s1" | "s2" | "s3" | "s4" | "s5" => {
+                tp.init.fitness.outline.part_scale[k[1..].parse::<usize>()?] = x
+            }
             "flip" => tp.flip_margin = x,
             "flipk" => tp.flip_frames = x as usize,
             "reinit" => tp.reinit_factor = x,
@@ -147,7 +158,45 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sub.skeleton = Skeleton::from_asf_file(d.join("cmu").join(other))?;
     }
     let test = Motion::from_amc_file(d.join("cmu").join(amc), &skel)?;
-    let seq = render_sequence(&skel, &test, &sp)?;
+    let mut seq = render_sequence(&skel, &test, &sp)?;
+    // CRIME=1 replaces the independent renderer's masks by the fitness body's own (its field
+    // above the iso level, on a fine grid, with the same noise): a diagnostic of how much of
+    // the error the two bodies' difference causes. Never a test of the method.
+    if std::env::var_os("CRIME").is_some() {
+        seq.masks = fitness_body_masks(&skel, &seq, sp.noise, sp.seed)?;
+    }
+    // VOL=f renders the test silhouettes with every radius of the test body times f (a
+    // person of another build than the one the fitness body's thickness was calibrated to).
+    if let Some(f) = std::env::var("VOL")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+    {
+        let v = haga::render::Volumes::default();
+        let s2 = |(a, b): (f64, f64)| (a * f, b * f);
+        let s3 = |(a, b, c): (f64, f64, f64)| (a * f, b * f, c * f);
+        let vol = haga::render::Volumes {
+            thigh: s2(v.thigh),
+            shank: s2(v.shank),
+            foot: s2(v.foot),
+            upper_arm: s2(v.upper_arm),
+            forearm: s2(v.forearm),
+            hand: v.hand * f,
+            neck: v.neck * f,
+            pelvis: s3(v.pelvis),
+            abdomen: s2(v.abdomen),
+            chest: s2(v.chest),
+            head: s3(v.head),
+        };
+        let renderer = haga::render::SilhouetteRenderer::with_volumes(&skel, vol);
+        for (k, pose) in seq.truth.iter().enumerate() {
+            let staged = haga::render::silhouette::staged_pose(pose, sp.view.follow);
+            let mask = renderer.render(&staged, &seq.camera)?;
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(
+                haga::synthetic::frame_seed(sp.seed, k),
+            );
+            seq.masks[k] = haga::render::silhouette::add_noise(&mask, sp.noise, &mut rng);
+        }
+    }
     if let Some(ap) = ap {
         let obs = observe_all(&seq)?;
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
@@ -198,6 +247,92 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             rep.mu_seq_lr_deg,
             rep.global_rotation_deg
         );
+        return Ok(());
+    }
+    if let Some(rounds) = std::env::var("CALIB")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        let obs = observe_all(&seq)?;
+        let mut tp = tp.clone();
+        let sigma = haga::track::smooth::default_sigma_frames(&sub, tp.frame_rate);
+        let twins = haga::estimate::Twins::new(&sub.skeleton)?;
+        for round in 0..=rounds {
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+            let multi = haga::track::track_passes(&sub, &tp, &obs, &mut rng, |_| {})?;
+            let mut frames = multi.frames;
+            let est_raw: Vec<_> = frames.iter().map(|f| f.estimate.clone()).collect();
+            haga::track::smooth_track(&sub, &mut frames, sigma);
+            haga::track::consistent_sides(&twins, &mut frames, 2.0);
+            let est: Vec<_> = frames.iter().map(|f| f.estimate.pose()).collect();
+            let rep = evaluate(&skel, &seq.truth_camera, &est)?;
+            let summed: f64 = est_raw.iter().map(|e| e.cost).sum();
+            println!(
+                "round {round}: scales {:?} summed cost {summed:.0} mu {:.2} raw, {:.2} LR, yaw err {:.1}",
+                tp.init
+                    .fitness
+                    .outline
+                    .part_scale
+                    .map(|v| (v * 100.0).round() / 100.0),
+                rep.mu_seq_deg,
+                rep.mu_seq_lr_deg,
+                rep.global_rotation_deg
+            );
+            if round == rounds {
+                break;
+            }
+            let n = est_raw.len();
+            let k = 12.min(n);
+            let picked: Vec<usize> = (0..k).map(|j| ((2 * j + 1) * n) / (2 * k)).collect();
+            let base = tp.init.fitness;
+            let prior_w: f64 = std::env::var("CPRIOR")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(0.05);
+            let mean_cost = |ls: &[f64]| -> f64 {
+                let mut fp = base;
+                for (d, l) in fp.outline.part_scale.iter_mut().zip(ls) {
+                    *d = l.exp();
+                }
+                let mut buf = haga::fitness::FitnessBuffers::default();
+                let c: f64 = picked
+                    .iter()
+                    .map(|&i| {
+                        let f = haga::fitness::Fitness::new(&sub, &obs[i], fp);
+                        f.cost_joints(est_raw[i].global, &est_raw[i].joints, &mut buf)
+                            .unwrap_or(f64::INFINITY)
+                    })
+                    .sum::<f64>()
+                    / k as f64;
+                c + prior_w * ls.iter().map(|l| (l / 0.2).powi(2)).sum::<f64>()
+            };
+            let mut x: Vec<f64> = base.outline.part_scale.iter().map(|v| v.ln()).collect();
+            let mut best = mean_cost(&x);
+            let start = best;
+            for step in [0.16, 0.08, 0.04, 0.02] {
+                let mut improved = true;
+                while improved {
+                    improved = false;
+                    for d in 0..x.len() {
+                        for sign in [1.0, -1.0] {
+                            let old = x[d];
+                            x[d] = (old + sign * step).clamp(-0.6, 0.6);
+                            let c = mean_cost(&x);
+                            if c < best - 1e-9 {
+                                best = c;
+                                improved = true;
+                            } else {
+                                x[d] = old;
+                            }
+                        }
+                    }
+                }
+            }
+            println!("  fit: objective {start:.3} -> {best:.3}");
+            for (d, l) in tp.init.fitness.outline.part_scale.iter_mut().zip(&x) {
+                *d = l.exp();
+            }
+        }
         return Ok(());
     }
     let stepwise = oracle || oracle_first || std::env::var_os("VERBOSE").is_some();
@@ -403,6 +538,39 @@ fn print_bones(rep: &haga::metrics::Report) {
     b.sort_by(|x, y| y.1.total_cmp(&x.1));
     let v: Vec<String> = b.iter().map(|(n, e)| format!("{n} {e:.1}")).collect();
     println!("bones: {}", v.join(", "));
+}
+
+/// Masks of the truth drawn by the fitness's own body model (see `CRIME` above).
+fn fitness_body_masks(
+    skel: &Skeleton,
+    seq: &haga::synthetic::Sequence,
+    noise: u8,
+    seed: u64,
+) -> Result<Vec<image::GrayImage>, Box<dyn std::error::Error>> {
+    let params = haga::render::OutlineParams {
+        cells: 220,
+        ..Default::default()
+    };
+    let model = haga::render::OutlineModel::new(skel, params);
+    let mut buf = haga::render::OutlineBuffers::default();
+    let mut out = Vec::new();
+    for (k, pose) in seq.truth_camera.iter().enumerate() {
+        model.outline(pose, &mut buf)?;
+        let (nx, ny, _, field) = buf.field();
+        let pad = 20;
+        let mut mask = image::GrayImage::new((nx + 2 * pad) as u32, (ny + 2 * pad) as u32);
+        for j in 0..ny {
+            for i in 0..nx {
+                if field[j * nx + i] >= 1.0 {
+                    mask.put_pixel((i + pad) as u32, (j + pad) as u32, image::Luma([255]));
+                }
+            }
+        }
+        let mut rng =
+            rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(haga::synthetic::frame_seed(seed, k));
+        out.push(haga::render::silhouette::add_noise(&mask, noise, &mut rng));
+    }
+    Ok(out)
 }
 
 /// The observations of every frame of a rendered sequence.

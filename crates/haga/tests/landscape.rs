@@ -37,11 +37,12 @@ fn best_training_pose_is_the_true_frame_or_its_twin() {
         r.worst_pick_deg
     );
     assert_eq!(r.frames, 40);
-    // Measured: index 55 %, cycle-aware 85 % — the 90 % is NOT met. The misses
-    // pick the same gait phase one cycle away (the walk repeats every ~130 frames), whose
-    // pose differs from the truth by no more than the cycles differ from each other. These
-    // assertions guard the measured level, not the target.
-    assert!(r.twin_tolerant_pose >= 0.8, "{:?}", r.picks);
+    // Measured (session 18, the calibrated body thickness of `render::body`): index 67.5 %,
+    // cycle-aware 90.0 % strict and twin-tolerant, the bar; with the table's radii
+    // (`part_scale` 1) 85 %. Most index misses pick the same gait phase one cycle away (the
+    // walk repeats every ~130 frames), whose pose differs from the truth by no more than
+    // the cycles differ from each other.
+    assert!(r.twin_tolerant_pose >= 0.9, "{:?}", r.picks);
     assert!(
         r.worst_pick_deg < 3.5,
         "worst pick {:.2}°",

@@ -273,7 +273,7 @@ fn outline_model_basics() {
 
 #[test]
 fn outline_matches_an_isolated_bone_radius() {
-    // A one-bone skeleton: its outline lies at the table radius from the axis.
+    // A one-bone skeleton: its outline lies at the bone's radius from the axis.
     let asf = ":version 1.10\n:name ONE\n:units\n  mass 1.0\n  length 1.0\n  angle deg\n\
                :root\n  order TX TY TZ RX RY RZ\n  axis XYZ\n  position 0 0 0\n  orientation 0 0 0\n\
                :bonedata\n  begin\n    id 1\n    name lfemur\n    direction 0 -1 0\n    length 40\n\
@@ -291,7 +291,10 @@ fn outline_matches_an_isolated_bone_radius() {
         .outline(&haga::mocap::Pose::zero(&s), &mut buf)
         .unwrap()
         .to_vec();
-    let r = haga::render::body::radius_fraction("lfemur") * s.rest_height();
+    // The table's radius times the thighs' default scale.
+    use haga::render::body::{CALIBRATED_SCALE, body_part, radius_fraction};
+    let part = body_part("lfemur").unwrap();
+    let r = radius_fraction("lfemur") * CALIBRATED_SCALE[part] * s.rest_height();
     // Points along the middle of the bone sit at |u| = r.
     let mid: Vec<_> = pts.iter().filter(|p| p[1] > 10.0 && p[1] < 30.0).collect();
     assert!(mid.len() > 20);

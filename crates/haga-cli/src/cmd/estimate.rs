@@ -41,7 +41,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     #[command(flatten)]
-    camera: super::CameraArgs,
+    body: super::FitnessArgs,
     /// Foreground threshold (0–255).
     #[arg(long, default_value_t = 127)]
     threshold: u8,
@@ -81,7 +81,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         restarts: args.restarts,
         ..EstimateParams::default()
     };
-    args.camera.apply(&mut params.fitness)?;
+    args.body.apply(&mut params.fitness)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(args.seed);
     let mut trace = Trace::default();
     let t = std::time::Instant::now();

@@ -88,7 +88,7 @@ pub struct StaticArgs {
     #[arg(long, default_value = "paper")]
     cost: haga::shape::CostKind,
     #[command(flatten)]
-    camera: super::CameraArgs,
+    body: super::FitnessArgs,
     /// Output folder: static.md, static.json, images.csv, table3.md, fig8.png/svg.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -139,7 +139,7 @@ pub struct Table4Args {
     #[command(flatten)]
     search: super::track::SearchArgs,
     #[command(flatten)]
-    camera: super::CameraArgs,
+    body: super::FitnessArgs,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -285,7 +285,7 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
         cost: a.cost,
         ..Default::default()
     };
-    a.camera.apply(&mut fitness)?;
+    a.body.apply(&mut fitness)?;
     let mut buf = FitnessBuffers::default();
     let truth_costs: Vec<f64> = images
         .iter()
@@ -714,7 +714,8 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             .collect()
     });
     // The tracker settings in effect (defaults, `--paper` and overrides).
-    let eff = track_params(a.paper, 30.0, &a.search);
+    let mut eff = track_params(a.paper, 30.0, &a.search);
+    a.body.apply(&mut eff.init.fitness)?;
     let passes = if a.adapt { 1 } else { eff.passes };
     let tracks = if a.adapt { 1 } else { eff.tracks };
     let fuse = if passes > 1 { eff.fuse_deg } else { 0.0 };
@@ -818,7 +819,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             let mut offsets: Vec<[f64; 5]> = Vec::new();
             for seed in 1..=a.seeds {
                 let mut params = track_params(a.paper, seq.frame_rate, &a.search);
-                a.camera.apply(&mut params.init.fitness)?;
+                a.body.apply(&mut params.init.fitness)?;
                 params.check()?;
                 let (mut tracked, used) = if a.adapt {
                     let (tracked, adaptation, adapted) = with_threads(a.threads, || {
@@ -949,7 +950,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         &json!({
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": eff.temporal_prior,
-            "passes": passes, "fuse_deg": fuse, "camera_distance": a.camera.camera_distance,
+            "passes": passes, "fuse_deg": fuse, "camera_distance": a.body.camera_distance, "body_part_scale": eff.init.fitness.outline.part_scale,
             "turned_start": eff.turned_start, "twin_start": eff.twin_start, "tracks": tracks, "fuse_tracks": eff.fuse_tracks,
             "smoothing_sigma_frames": {"walking": sigma_walk, "running": sigma_run}, "relabel_switch_deg": relabel, "init_budget": eff.init.budget,
             "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "scan_spacing_deg": eff.scan_spacing_deg, "flip_margin": super::track::margin_json(eff.flip_margin), "flip_frames": eff.flip_frames, "scan_poses": {"walking": scanned[0], "running": scanned[1]}, "models": a.models, "walk_trials": trial_list(walk_trials),

@@ -69,28 +69,55 @@ impl Context {
     }
 }
 
-/// The fitness's camera model, shared by the commands that score poses.
-#[derive(Debug, Clone, Copy, Default, clap::Args)]
-pub struct CameraArgs {
+/// The fitness's camera model and body thickness, shared by the commands that score poses.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct FitnessArgs {
     /// The fitness's camera distance in body heights (perspective; 0: orthographic; default
     /// 3, about 5 m for an adult).
     #[arg(long)]
     pub camera_distance: Option<f64>,
+    /// The fitness body's thickness: six factors on its radius table for the trunk, hips,
+    /// thighs, shanks, arms and head, comma-separated (default: the calibrated
+    /// 0.75,0.85,0.87,0.8,0.85,1; 1,1,1,1,1,1 is the table's body).
+    #[arg(long, value_delimiter = ',', value_name = "F,F,F,F,F,F")]
+    pub body_scale: Option<Vec<f64>>,
 }
 
-impl CameraArgs {
-    /// Applies `--camera-distance` (if given) to fitness parameters.
+impl FitnessArgs {
+    /// Applies `--camera-distance` and `--body-scale` (where given) to fitness parameters.
     pub fn apply(&self, fitness: &mut haga::fitness::FitnessParams) -> Result<()> {
         match self.camera_distance {
-            None => Ok(()),
-            Some(d) if d == 0.0 || (d > 1.0 && d.is_finite()) => {
-                fitness.outline.distance = d;
-                Ok(())
-            }
+            None => {}
+            Some(d) if d == 0.0 || (d > 1.0 && d.is_finite()) => fitness.outline.distance = d,
             Some(d) => anyhow::bail!(
                 "--camera-distance must be 0 (orthographic) or above 1 body height, not {d}"
             ),
         }
+        if let Some(v) = &self.body_scale {
+            let parts = haga::render::body::BODY_PARTS;
+            if v.len() != parts.len() {
+                anyhow::bail!(
+                    "--body-scale takes {} factors ({}), got {}",
+                    parts.len(),
+                    parts.map(|p| p.0).join(", "),
+                    v.len()
+                );
+            }
+            if let Some((k, f)) = v
+                .iter()
+                .enumerate()
+                .find(|(_, f)| !(f.is_finite() && (0.2..=5.0).contains(*f)))
+            {
+                anyhow::bail!(
+                    "--body-scale: the {} factor must be between 0.2 and 5, not {f}",
+                    parts[k].0
+                );
+            }
+            for (d, f) in fitness.outline.part_scale.iter_mut().zip(v) {
+                *d = *f;
+            }
+        }
+        Ok(())
     }
 }
 

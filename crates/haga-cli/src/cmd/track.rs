@@ -67,7 +67,7 @@ pub struct Args {
     #[command(flatten)]
     relabel: RelabelArgs,
     #[command(flatten)]
-    camera: super::CameraArgs,
+    body: super::FitnessArgs,
     /// Per-sequence posture adaptation (beyond the paper): fit a constant joint-angle offset
     /// to the first `--adapt-window` frames' tracked poses, then track the whole sequence
     /// with the adapted model. The offset goes into summary.json.
@@ -699,7 +699,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     }
     params.hypotheses = args.hypotheses;
     params.probe_frames = args.probe_frames;
-    args.camera.apply(&mut params.init.fitness)?;
+    args.body.apply(&mut params.init.fitness)?;
     params.check()?;
     check_tracks_with_adapt(&args.search, args.adapt)?;
     let sigma = smoothing(args.smooth, args.paper, fps, &model)?;
@@ -717,6 +717,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         "smoothing_sigma_frames": sigma,
         "relabel_switch_deg": relabel,
         "camera_distance_body_heights": params.init.fitness.outline.distance,
+        "body_part_scale": params.init.fitness.outline.part_scale,
         "scan_spacing_deg": params.scan_spacing_deg,
         "flip_margin": margin_json(params.flip_margin),
         "flip_frames": params.flip_frames,

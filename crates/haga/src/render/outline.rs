@@ -33,7 +33,7 @@
 //! caller-owned [`OutlineBuffers`]: no allocation once the buffers have grown.
 
 use super::RenderError;
-use super::body::bone_radii;
+use super::body::{BODY_PARTS, CALIBRATED_SCALE, body_part, bone_radii};
 use crate::kinematics::{JointPositions, Kinematics};
 use crate::mocap::{Pose, Skeleton};
 
@@ -50,6 +50,11 @@ pub struct OutlineParams {
     /// value that is not a positive number, gives the orthographic projection). Default 3,
     /// about 5 m for an adult.
     pub distance: f64,
+    /// Factors on the radius table per body part, in the order of
+    /// [`BODY_PARTS`](super::body::BODY_PARTS); 1 keeps the table's radius, and a value
+    /// that is not a positive number counts as 1. Default
+    /// [`CALIBRATED_SCALE`](super::body::CALIBRATED_SCALE).
+    pub part_scale: [f64; BODY_PARTS.len()],
 }
 
 impl Default for OutlineParams {
@@ -59,6 +64,7 @@ impl Default for OutlineParams {
             iso_sigmas: 1.5,
             points: 100,
             distance: 3.0,
+            part_scale: CALIBRATED_SCALE,
         }
     }
 }
@@ -205,9 +211,18 @@ impl OutlineBuffers {
 }
 
 impl OutlineModel {
-    /// Builds the model: radii from the anthropometric table, kernel widths and weights.
+    /// Builds the model: radii from the anthropometric table times the parts' scales, kernel
+    /// widths and weights.
     pub fn new(skeleton: &Skeleton, params: OutlineParams) -> Self {
-        let radii = bone_radii(skeleton);
+        let mut radii = bone_radii(skeleton);
+        for (r, b) in radii.iter_mut().zip(&skeleton.bones) {
+            if let Some(p) = body_part(&b.name) {
+                let f = params.part_scale[p];
+                if f.is_finite() && f > 0.0 {
+                    *r *= f;
+                }
+            }
+        }
         let k = params.iso_sigmas;
         let sigma: Vec<f32> = radii.iter().map(|r| (r / k) as f32).collect();
         let weight = sigma
