@@ -124,8 +124,9 @@ impl Default for EstimateParams {
 }
 
 impl EstimateParams {
-    /// Checks the search bounds: the pitch and roll half-ranges and the coordinate margin
-    /// must be finite and not negative.
+    /// Checks the search bounds and the fitness body: the pitch and roll half-ranges and the
+    /// coordinate margin must be finite and not negative, and the body's part scales
+    /// ([`crate::render::OutlineParams::part_scale`]) finite and positive.
     pub fn check(&self) -> Result<(), OptimError> {
         let ok = |v: f64| v.is_finite() && v >= 0.0;
         if !(ok(self.pitch_deg) && ok(self.roll_deg) && ok(self.margin)) {
@@ -133,6 +134,17 @@ impl EstimateParams {
                 "pitch and roll half-ranges and the coordinate margin must be finite and not \
                  negative (got {}°, {}°, {})",
                 self.pitch_deg, self.roll_deg, self.margin
+            )));
+        }
+        let scales = &self.fitness.outline.part_scale;
+        if let Some((k, f)) = scales
+            .iter()
+            .enumerate()
+            .find(|(_, f)| !(f.is_finite() && **f > 0.0))
+        {
+            return Err(OptimError::InvalidParameter(format!(
+                "the fitness body's {} scale must be a positive number (got {f})",
+                crate::render::body::BODY_PARTS[k].0
             )));
         }
         Ok(())
@@ -476,6 +488,12 @@ mod tests {
                 ..EstimateParams::default()
             };
             assert!(p.check().is_err(), "{pitch}, {roll}, {margin} accepted");
+        }
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let mut p = EstimateParams::default();
+            p.fitness.outline.part_scale[3] = bad;
+            let e = p.check().unwrap_err().to_string();
+            assert!(e.contains("shanks scale"), "{bad}: {e}");
         }
     }
 
