@@ -158,44 +158,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sub.skeleton = Skeleton::from_asf_file(d.join("cmu").join(other))?;
     }
     let test = Motion::from_amc_file(d.join("cmu").join(amc), &skel)?;
-    let mut seq = render_sequence(&skel, &test, &sp)?;
-    // CRIME=1 replaces the independent renderer's masks by the fitness body's own (its field
-    // above the iso level, on a fine grid, with the same noise): a diagnostic of how much of
-    // the error the two bodies' difference causes. Never a test of the method.
-    if std::env::var_os("CRIME").is_some() {
-        seq.masks = fitness_body_masks(&skel, &seq, sp.noise, sp.seed)?;
-    }
     // VOL=f renders the test silhouettes with every radius of the test body times f (a
     // person of another build than the one the fitness body's thickness was calibrated to).
     if let Some(f) = std::env::var("VOL")
         .ok()
         .and_then(|v| v.parse::<f64>().ok())
     {
-        let v = haga::render::Volumes::default();
-        let s2 = |(a, b): (f64, f64)| (a * f, b * f);
-        let s3 = |(a, b, c): (f64, f64, f64)| (a * f, b * f, c * f);
-        let vol = haga::render::Volumes {
-            thigh: s2(v.thigh),
-            shank: s2(v.shank),
-            foot: s2(v.foot),
-            upper_arm: s2(v.upper_arm),
-            forearm: s2(v.forearm),
-            hand: v.hand * f,
-            neck: v.neck * f,
-            pelvis: s3(v.pelvis),
-            abdomen: s2(v.abdomen),
-            chest: s2(v.chest),
-            head: s3(v.head),
-        };
-        let renderer = haga::render::SilhouetteRenderer::with_volumes(&skel, vol);
-        for (k, pose) in seq.truth.iter().enumerate() {
-            let staged = haga::render::silhouette::staged_pose(pose, sp.view.follow);
-            let mask = renderer.render(&staged, &seq.camera)?;
-            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(
-                haga::synthetic::frame_seed(sp.seed, k),
-            );
-            seq.masks[k] = haga::render::silhouette::add_noise(&mask, sp.noise, &mut rng);
-        }
+        sp.body = sp.body.scaled(f);
+    }
+    let mut seq = render_sequence(&skel, &test, &sp)?;
+    // CRIME=1 replaces the independent renderer's masks by the fitness body's own (its field
+    // above the iso level, on a fine grid, with the same noise): a diagnostic of how much of
+    // the error the two bodies' difference causes. Never a test of the method.
+    if std::env::var_os("CRIME").is_some() {
+        let own = tp.init.fitness.outline;
+        seq.masks = fitness_body_masks(&skel, own, &seq, sp.noise, sp.seed)?;
     }
     if let Some(ap) = ap {
         let obs = observe_all(&seq)?;
@@ -540,17 +517,16 @@ fn print_bones(rep: &haga::metrics::Report) {
     println!("bones: {}", v.join(", "));
 }
 
-/// Masks of the truth drawn by the fitness's own body model (see `CRIME` above).
+/// Masks of the truth drawn by the fitness's own body model `own` (its thickness and
+/// projection; see `CRIME` above), on a finer grid.
 fn fitness_body_masks(
     skel: &Skeleton,
+    own: haga::render::OutlineParams,
     seq: &haga::synthetic::Sequence,
     noise: u8,
     seed: u64,
 ) -> Result<Vec<image::GrayImage>, Box<dyn std::error::Error>> {
-    let params = haga::render::OutlineParams {
-        cells: 220,
-        ..Default::default()
-    };
+    let params = haga::render::OutlineParams { cells: 220, ..own };
     let model = haga::render::OutlineModel::new(skel, params);
     let mut buf = haga::render::OutlineBuffers::default();
     let mut out = Vec::new();

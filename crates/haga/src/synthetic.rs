@@ -9,7 +9,7 @@
 use crate::kinematics::Kinematics;
 use crate::mocap::{Motion, Pose, Skeleton};
 use crate::render::silhouette::{Camera, ViewParams, add_noise, sequence_camera, staged_pose};
-use crate::render::{RenderError, SilhouetteRenderer};
+use crate::render::{RenderError, SilhouetteRenderer, Volumes};
 use image::GrayImage;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -49,6 +49,8 @@ pub struct SequenceParams {
     pub noise: u8,
     /// Noise seed.
     pub seed: u64,
+    /// The test body's proportions (default [`Volumes::default`]).
+    pub body: Volumes,
 }
 
 impl Default for SequenceParams {
@@ -59,6 +61,7 @@ impl Default for SequenceParams {
             view: ViewParams::default(),
             noise: 1,
             seed: 1,
+            body: Volumes::default(),
         }
     }
 }
@@ -89,7 +92,7 @@ pub fn render_sequence(
         .map(|&i| motion.frames[i].clone())
         .collect();
     let (camera, _) = sequence_camera(skeleton, &truth, &params.view)?;
-    let renderer = SilhouetteRenderer::new(skeleton);
+    let renderer = SilhouetteRenderer::with_volumes(skeleton, params.body);
     let fk = Kinematics::new(skeleton);
     let mut masks = Vec::with_capacity(truth.len());
     let mut truth_camera = Vec::with_capacity(truth.len());

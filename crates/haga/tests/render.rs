@@ -353,3 +353,37 @@ fn bad_views_are_named_errors() {
     };
     assert!(sequence_camera(&s, frames, &view).is_ok());
 }
+
+#[test]
+fn a_scaled_test_body_renders_a_larger_or_smaller_silhouette() {
+    use haga::render::Volumes;
+    use haga::synthetic::{SequenceParams, render_sequence};
+    assert_eq!(Volumes::default().scaled(1.0), Volumes::default());
+    assert_eq!(
+        Volumes::default().scaled(2.0).chest.0,
+        2.0 * Volumes::default().chest.0
+    );
+    let (s, m) = load("07", "07_01");
+    let at = |f: f64| {
+        let p = SequenceParams {
+            frames: Some(0..4),
+            noise: 0,
+            body: Volumes::default().scaled(f),
+            ..SequenceParams::default()
+        };
+        area(&render_sequence(&s, &m, &p).unwrap().masks[0])
+    };
+    let (slim, usual, heavy) = (at(0.87), at(1.0), at(1.15));
+    assert!(slim < usual && usual < heavy, "{slim} {usual} {heavy}");
+    // The default body is the renderer's own.
+    let p = SequenceParams {
+        frames: Some(0..4),
+        ..SequenceParams::default()
+    };
+    let seq = render_sequence(&s, &m, &p).unwrap();
+    let direct = SilhouetteRenderer::new(&s)
+        .render(&staged_pose(&m.frames[0], p.view.follow), &seq.camera)
+        .unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(haga::synthetic::frame_seed(p.seed, 0));
+    assert_eq!(seq.masks[0], add_noise(&direct, p.noise, &mut rng));
+}

@@ -216,6 +216,7 @@ fn render_view(
             noise,
             seed: 1,
             frames: None,
+            ..SequenceParams::default()
         },
     )?)
 }

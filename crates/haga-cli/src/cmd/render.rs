@@ -137,6 +137,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             view,
             noise: args.noise,
             seed: args.seed,
+            ..SequenceParams::default()
         },
     )?;
     let camera = &seq.camera;

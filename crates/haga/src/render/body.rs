@@ -68,36 +68,45 @@ pub const CALIBRATED_SCALE: [f64; 6] = [0.75, 0.85, 0.87, 0.80, 0.85, 1.0];
 /// `thighs`.
 pub fn body_part(name: &str) -> Option<usize> {
     let covers = |stem: &str| BODY_PARTS.iter().position(|(_, s)| s.contains(&stem));
-    covers(name).or_else(|| {
-        name.strip_prefix('l')
-            .or_else(|| name.strip_prefix('r'))
-            .and_then(covers)
-    })
+    covers(side_stem(name, |s| covers(s).is_some()))
 }
 
 /// Radius fraction for bones the table does not name.
 pub const DEFAULT_RADIUS: f64 = 0.02;
 
+/// `name` without its side prefix (`l`, `r`) when what remains is a `known` stem, else `name`
+/// itself: `lfemur` → `femur`, but `radius` stays `radius`.
+fn side_stem(name: &str, known: impl Fn(&str) -> bool) -> &str {
+    name.strip_prefix('l')
+        .or_else(|| name.strip_prefix('r'))
+        .filter(|s| known(s))
+        .unwrap_or(name)
+}
+
 /// The radius fraction of a bone name: `lfemur` and `rfemur` both match `femur`.
 pub fn radius_fraction(name: &str) -> f64 {
-    let stem = name
-        .strip_prefix('l')
-        .or_else(|| name.strip_prefix('r'))
-        .filter(|s| RADIUS_TABLE.iter().any(|(n, _)| n == s))
-        .unwrap_or(name);
+    let stem = side_stem(name, |s| RADIUS_TABLE.iter().any(|(n, _)| *n == s));
     RADIUS_TABLE
         .iter()
         .find(|(n, _)| *n == stem)
         .map_or(DEFAULT_RADIUS, |&(_, r)| r)
 }
 
-/// Per-bone radii in ASF units for a skeleton.
-pub fn bone_radii(skeleton: &Skeleton) -> Vec<f64> {
+/// Per-bone radii in ASF units for a skeleton: the table's fractions of its rest height,
+/// times `part_scale` for the bones of [`BODY_PARTS`] (a factor that is not a positive number
+/// counts as 1).
+pub fn bone_radii(skeleton: &Skeleton, part_scale: &[f64; BODY_PARTS.len()]) -> Vec<f64> {
     let h = skeleton.rest_height();
     skeleton
         .bones
         .iter()
-        .map(|b| radius_fraction(&b.name) * h)
+        .map(|b| {
+            let f = body_part(&b.name)
+                .map(|p| part_scale[p])
+                .filter(|f| f.is_finite() && *f > 0.0)
+                .unwrap_or(1.0);
+            radius_fraction(&b.name) * h * f
+        })
         .collect()
 }
 

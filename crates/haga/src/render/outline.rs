@@ -33,7 +33,7 @@
 //! caller-owned [`OutlineBuffers`]: no allocation once the buffers have grown.
 
 use super::RenderError;
-use super::body::{BODY_PARTS, CALIBRATED_SCALE, body_part, bone_radii};
+use super::body::{BODY_PARTS, CALIBRATED_SCALE, bone_radii};
 use crate::kinematics::{JointPositions, Kinematics};
 use crate::mocap::{Pose, Skeleton};
 
@@ -214,15 +214,7 @@ impl OutlineModel {
     /// Builds the model: radii from the anthropometric table times the parts' scales, kernel
     /// widths and weights.
     pub fn new(skeleton: &Skeleton, params: OutlineParams) -> Self {
-        let mut radii = bone_radii(skeleton);
-        for (r, b) in radii.iter_mut().zip(&skeleton.bones) {
-            if let Some(p) = body_part(&b.name) {
-                let f = params.part_scale[p];
-                if f.is_finite() && f > 0.0 {
-                    *r *= f;
-                }
-            }
-        }
+        let radii = bone_radii(skeleton, &params.part_scale);
         let k = params.iso_sigmas;
         let sigma: Vec<f32> = radii.iter().map(|r| (r / k) as f32).collect();
         let weight = sigma

@@ -185,6 +185,28 @@ pub struct Volumes {
     pub head: (f64, f64, f64),
 }
 
+impl Volumes {
+    /// The same body with every radius and semi-axis times `f` (a heavier person for
+    /// `f > 1`, a slimmer one below; the heights that follow the bones stay).
+    pub fn scaled(self, f: f64) -> Self {
+        let two = |(a, b): (f64, f64)| (a * f, b * f);
+        let three = |(a, b, c): (f64, f64, f64)| (a * f, b * f, c * f);
+        Self {
+            thigh: two(self.thigh),
+            shank: two(self.shank),
+            foot: two(self.foot),
+            upper_arm: two(self.upper_arm),
+            forearm: two(self.forearm),
+            hand: self.hand * f,
+            neck: self.neck * f,
+            pelvis: three(self.pelvis),
+            abdomen: two(self.abdomen),
+            chest: two(self.chest),
+            head: three(self.head),
+        }
+    }
+}
+
 impl Default for Volumes {
     fn default() -> Self {
         Self {
