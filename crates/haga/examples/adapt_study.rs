@@ -6,6 +6,8 @@
 //! offset-corrected floor pose and the true pose (on the model's and on its own skeleton).
 //!
 //! Run: `cargo run --release -p haga --example adapt_study -- 07.asf 07_01.amc 35.asf 35_01.amc`
+//! (`MODEL=walk2.json` loads a model file from `haga learn` instead of learning from the
+//! training trial, which then only names the skeleton.)
 use haga::fitness::{Fitness, FitnessBuffers, FitnessParams};
 use haga::metrics::{joint_error_deg, mean_std};
 use haga::mocap::{Motion, Skeleton};
@@ -23,7 +25,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let st = Skeleton::from_asf_file(d.join("cmu").join(tasf))?;
     let train = Motion::from_amc_file(d.join("cmu").join(tamc), &st)?;
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-    let sub = SubspaceParams::default().fit(&[TrainingSet::whole("t", &st, &train)], &mut rng)?;
+    // MODEL=walk2.json uses a model file from `haga learn` instead (as in track_demo).
+    let sub = match std::env::var("MODEL") {
+        Ok(path) => haga::subspace::MotionSubspace::load(path.as_ref())?,
+        Err(_) => {
+            SubspaceParams::default().fit(&[TrainingSet::whole("t", &st, &train)], &mut rng)?
+        }
+    };
     let skel = Skeleton::from_asf_file(d.join("cmu").join(asf))?;
     let test = Motion::from_amc_file(d.join("cmu").join(amc), &skel)?;
     let seq = render_sequence(&skel, &test, &SequenceParams::default())?;

@@ -6,6 +6,11 @@
 //! * `floor`: hidden DOFs from the subspace's reconstruction of the truth (Eq. 1), i.e. the
 //!   part of the floor's error that sits in the hidden DOFs.
 //!
+//! It also prints the floor that a perfect posture adaptation would leave: the subspace's
+//! reconstruction of the truth after the sequence's true offset δ (its mean pose minus the
+//! model's, every 4th frame) is taken off, with δ added back, where δ moves only the visible
+//! DOFs (what `--adapt-dofs visible` may move) or every DOF.
+//!
 //! Each is left–right resolved like `mu_seq_lr_deg` (the lower of the estimate and its
 //! mirror over the whole sequence). Errors are in degrees over all 56 joint DOFs.
 //!
@@ -66,6 +71,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             lr(&floor)?,
             lr(&est_floor)?,
             lr(&est_mean)?
+        );
+        // The floor with the sequence's true offset on the DOFs `moved` (Eq. 1 around c + δ).
+        let mean_t: Vec<f64> = (0..n)
+            .map(|k| truth.iter().map(|t| t.joints[k]).sum::<f64>() / truth.len() as f64)
+            .collect();
+        let adapted_floor = |moved: &[usize]| {
+            let mut delta = vec![0.0; n];
+            for &k in moved {
+                delta[k] = mean_t[k] - sub.mean[k];
+            }
+            let est: Vec<Pose> = truth
+                .iter()
+                .map(|t| {
+                    let shifted: Vec<f64> =
+                        t.joints.iter().zip(&delta).map(|(a, b)| a - b).collect();
+                    let r = sub.reconstruct(&sub.project(&shifted));
+                    Pose {
+                        joints: r.iter().zip(&delta).map(|(a, b)| a + b).collect(),
+                        ..t.clone()
+                    }
+                })
+                .collect();
+            lr(&est)
+        };
+        let all: Vec<usize> = (0..n).collect();
+        println!(
+            "{amc}: floor with the true offset on the visible DOFs {:.2}, on every DOF {:.2}",
+            adapted_floor(&visible)?,
+            adapted_floor(&all)?
         );
         let tm: Vec<f64> = hidden
             .iter()

@@ -8,7 +8,7 @@
 //! degrees, 0: off), wide, budget, restarts,
 //! tilt, cmaes, noise, yaw, seed, flip, reinit, fuse (the passes' fusion threshold), dist
 //! (the fitness's camera distance in body heights, 0: orthographic), cells and iso (the
-//! outline grid and iso level),
+//! outline grid and iso level), points (boundary points per shape, both sides; the paper: 100),
 //! and `oracle=1` (restart every frame from the true pose: what the fitness allows locally),
 //! `oracle0=1` (start from the true pose on the first frame only: what the initialisation costs),
 //! `passes=N` (tracking passes, default 2; `VERBOSE`, `oracle` and `oracle0` step the frames
@@ -129,6 +129,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "dist" => tp.init.fitness.outline.distance = x,
             "cells" => tp.init.fitness.outline.cells = x as usize,
             "iso" => tp.init.fitness.outline.iso_sigmas = x,
+            "points" => tp.init.fitness.outline.points = x as usize,
             "s0" | "s1" | "s2" | "s3" | "s4" | "s5" => {
                 tp.init.fitness.outline.part_scale[k[1..].parse::<usize>()?] = x
             }
@@ -175,7 +176,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         seq.masks = fitness_body_masks(&skel, own, &seq, sp.noise, sp.seed)?;
     }
     if let Some(ap) = ap {
-        let obs = observe_all(&seq)?;
+        let obs = observe_all(&seq, tp.init.fitness.outline.points)?;
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
         let t0 = std::time::Instant::now();
         let r = haga::track::track_adapted(&sub, &tp, &ap, &obs, &mut rng, |_| {})?;
@@ -230,7 +231,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .ok()
         .and_then(|v| v.parse::<usize>().ok())
     {
-        let obs = observe_all(&seq)?;
+        let obs = observe_all(&seq, tp.init.fitness.outline.points)?;
         let mut tp = tp.clone();
         let sigma = haga::track::smooth::default_sigma_frames(&sub, tp.frame_rate);
         let twins = haga::estimate::Twins::new(&sub.skeleton)?;
@@ -314,7 +315,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let stepwise = oracle || oracle_first || std::env::var_os("VERBOSE").is_some();
     if (tp.hypotheses > 1 || tp.passes > 1) && !stepwise {
-        let obs = observe_all(&seq)?;
+        let obs = observe_all(&seq, tp.init.fitness.outline.points)?;
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
         let t0 = std::time::Instant::now();
         let multi = haga::track::track_passes(&sub, &tp, &obs, &mut rng, |_| {})?;
@@ -377,6 +378,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         return Ok(());
     }
+    let points = tp.init.fitness.outline.points;
     let mut tracker = Tracker::new(&sub, tp)?;
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
     let t0 = std::time::Instant::now();
@@ -389,7 +391,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mirror = haga::mocap::Mirror::new(&skel)?;
     for mask in &seq.masks {
         let t = std::time::Instant::now();
-        let obs = Observation::from_mask(mask, &ObserveParams::default())?;
+        let obs = Observation::from_mask(mask, &observe_params(points))?;
         obs_ms += t.elapsed().as_secs_f64() * 1e3;
         if oracle || (oracle_first && est.is_empty()) {
             let t = &seq.truth_camera[est.len()];
@@ -552,9 +554,18 @@ fn fitness_body_masks(
 /// The observations of every frame of a rendered sequence.
 fn observe_all(
     seq: &haga::synthetic::Sequence,
+    points: usize,
 ) -> Result<Vec<Observation>, haga::shape::ShapeError> {
     seq.masks
         .iter()
-        .map(|m| Observation::from_mask(m, &ObserveParams::default()))
+        .map(|m| Observation::from_mask(m, &observe_params(points)))
         .collect()
+}
+
+/// The observation's parameters with `points` boundary points (the fitness outline's count).
+fn observe_params(points: usize) -> ObserveParams {
+    ObserveParams {
+        points,
+        ..ObserveParams::default()
+    }
 }
