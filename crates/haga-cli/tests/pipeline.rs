@@ -169,6 +169,15 @@ fn estimate_track_and_eval_work_end_to_end() {
             .code(2)
             .stderr(predicate::str::contains(says));
     }
+    // Tied tracks: 2 % by default, each track's roughness recorded; a negative margin is
+    // refused.
+    assert_eq!(s["tie_margin"], 0.02);
+    let rough = s["track_roughness_deg"].as_array().unwrap();
+    assert_eq!(rough.len(), s["track_costs"].as_array().unwrap().len());
+    assert!(rough.iter().all(|r| r.as_f64().unwrap() > 0.0));
+    track(d, "frames", "bad", &["--tie-margin=-1"])
+        .code(2)
+        .stderr(predicate::str::contains("tie margin"));
     // Flips need one winning frame of the twin by default; 0 frames is refused.
     assert_eq!(s["flip_frames"], 1);
     track(d, "frames", "bad", &["--flip-frames", "0"])

@@ -749,7 +749,12 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         eff.temporal_prior,
         if tracks > 1 {
             format!(
-                ", best of {tracks} independent tracks by summed cost{}",
+                ", best of {tracks} independent tracks by summed cost{}{}",
+                if eff.tie_margin > 0.0 {
+                    format!(" (the smoother within {:.0} %)", 100.0 * eff.tie_margin)
+                } else {
+                    String::new()
+                },
                 if eff.fuse_tracks && fuse > 0.0 {
                     ", fused where they agree"
                 } else {
@@ -952,7 +957,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": eff.temporal_prior,
             "passes": passes, "fuse_deg": fuse, "camera_distance": a.body.camera_distance, "body_part_scale": eff.init.fitness.outline.part_scale,
-            "turned_start": eff.turned_start, "twin_start": eff.twin_start, "tracks": tracks, "fuse_tracks": eff.fuse_tracks,
+            "turned_start": eff.turned_start, "twin_start": eff.twin_start, "tracks": tracks, "fuse_tracks": eff.fuse_tracks, "tie_margin": eff.tie_margin,
             "smoothing_sigma_frames": {"walking": sigma_walk, "running": sigma_run}, "relabel_switch_deg": relabel, "init_budget": eff.init.budget,
             "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "scan_spacing_deg": eff.scan_spacing_deg, "flip_margin": super::track::margin_json(eff.flip_margin), "flip_frames": eff.flip_frames, "scan_poses": {"walking": scanned[0], "running": scanned[1]}, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,

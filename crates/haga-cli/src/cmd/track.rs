@@ -156,8 +156,9 @@ pub struct SearchArgs {
     #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
     pub twin_start: Option<bool>,
     /// Independent tracks of the whole sequence, each from its own HAGA initialisation with
-    /// all its passes; the one whose kept pass has the lowest summed cost is written (default
-    /// 2, `--paper` 1; each further track costs as much again; not with `--adapt`).
+    /// all its passes; the one whose kept pass has the lowest summed cost is written, or the
+    /// smoothest of those within `--tie-margin` of it (default 2, `--paper` 1; each further
+    /// track costs as much again; not with `--adapt`).
     #[arg(long, value_name = "N")]
     pub tracks: Option<usize>,
     /// Fuse the independent tracks where they agree, as the passes are (within
@@ -165,6 +166,11 @@ pub struct SearchArgs {
     /// track's that agrees with it (default on, `--paper` off).
     #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
     pub fuse_tracks: Option<bool>,
+    /// Independent tracks whose kept passes' summed costs lie within this fraction of the
+    /// lowest are tied, and the smoothest of them (the least frame-to-frame jitter of the
+    /// joint angles) is written instead of the cheapest (default 0.02; 0: the cheapest).
+    #[arg(long, value_name = "FRACTION")]
+    pub tie_margin: Option<f64>,
     /// Training poses are scored at the predicted heading every frame, so that a drifted
     /// track can jump back: the model's training frames' farthest points, until every
     /// training pose lies within this many degrees (Euclidean norm of the joint-angle
@@ -220,6 +226,7 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p.twin_start = search.twin_start.unwrap_or(p.twin_start);
     p.tracks = search.tracks.unwrap_or(p.tracks);
     p.fuse_tracks = search.fuse_tracks.unwrap_or(p.fuse_tracks);
+    p.tie_margin = search.tie_margin.unwrap_or(p.tie_margin);
     p.scan_spacing_deg = search.scan_spacing.unwrap_or(p.scan_spacing_deg);
     p.flip_margin = search.flip_margin.unwrap_or(p.flip_margin);
     p.flip_frames = search.flip_frames.map_or(p.flip_frames, |k| k as usize);
@@ -314,6 +321,8 @@ pub struct Tracked {
     /// The summed cost of each independent track's kept pass
     /// ([`haga::track::MultiPass::track_costs`]).
     pub track_costs: Vec<f64>,
+    /// The roughness of each ([`haga::track::MultiPass::track_roughness`]).
+    pub track_roughness: Vec<f64>,
     /// Which of them was written.
     pub chosen_track: usize,
     /// Frames then fused with agreeing tracks ([`haga::track::MultiPass::track_fused`]).
@@ -449,6 +458,7 @@ pub fn track_observations(
         turned: multi.turned,
         twin: multi.twin,
         track_costs: multi.track_costs,
+        track_roughness: multi.track_roughness,
         chosen_track: multi.chosen_track,
         track_fused: multi.track_fused,
         seconds: start.elapsed().as_secs_f64(),
@@ -493,6 +503,7 @@ pub fn track_adapted_observations(
         turned: r.turned,
         twin: r.twin,
         track_costs: Vec::new(),
+        track_roughness: Vec::new(),
         chosen_track: 0,
         track_fused: 0,
         seconds: start.elapsed().as_secs_f64(),
@@ -569,6 +580,7 @@ pub fn write_track_outputs(
         "twin_start": tracked.twin,
         "tracks": tracked.track_costs.len().max(1),
         "track_costs": tracked.track_costs,
+        "track_roughness_deg": tracked.track_roughness,
         "chosen_track": tracked.chosen_track,
         "track_fused_frames": tracked.track_fused,
         "relabelled_frames": tracked.relabelled,
@@ -721,6 +733,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         "scan_spacing_deg": params.scan_spacing_deg,
         "flip_margin": margin_json(params.flip_margin),
         "flip_frames": params.flip_frames,
+        "tie_margin": params.tie_margin,
         "scan_poses": haga::track::scan_poses(&model, params.scan_spacing_deg).len(),
     });
     let (mut tracked, used_model) = if args.adapt {
@@ -802,7 +815,8 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         let costs: Vec<String> = tracked
             .track_costs
             .iter()
-            .map(|c| format!("{c:.1}"))
+            .zip(&tracked.track_roughness)
+            .map(|(c, r)| format!("{c:.1} (roughness {r:.2}°)"))
             .collect();
         outln!(
             text,

@@ -53,6 +53,10 @@
 //!   Where another track agrees with the returned one on a frame (within `fuse_deg`), the
 //!   frame gets the mean of their states (`fuse_tracks`, default on), as the passes are
 //!   fused; this changes no choice (README, Tracking: 3.29° → 3.25° over the same runs).
+//!   Where the kept passes' summed costs of two tracks lie within `tie_margin` (default 2 %)
+//!   of each other, the fitness cannot tell them apart, and the smoother track
+//!   ([`roughness`]) is returned instead of the cheaper (session 19: 3.18° → 3.14° over 90
+//!   held-out runs, 7 of the 8 changed runs better).
 //! * **Posture adaptation** for people the subspace has not seen: [`adapt`] (one track).
 //! * **Offline smoothing** of a tracked sequence: [`smooth`].
 //! * **Best of recombinant and candidates**: the recombinant of Eq. (14) is evaluated and
@@ -187,13 +191,18 @@ pub struct TrackParams {
     pub fuse_deg: f64,
     /// Independent tracks of the whole sequence (beyond the paper; [`track_passes`]): each
     /// from its own HAGA initialisation and random stream, with all its passes; the one whose
-    /// kept pass has the lowest summed cost is returned (1: one track).
+    /// kept pass has the lowest summed cost is returned, or the smoothest of those within
+    /// [`TrackParams::tie_margin`] of it (1: one track).
     pub tracks: usize,
     /// Fusion across the independent tracks (beyond the paper; [`combine_tracks`]): on each
     /// frame where another track's (fused) joint angles lie within `fuse_deg` of the
     /// returned track's, the frame's state becomes the mean of those tracks' states, as the
     /// passes are fused. It changes no choice of pass or track.
     pub fuse_tracks: bool,
+    /// Ties among the independent tracks (beyond the paper; [`combine_tracks`]): the tracks
+    /// whose kept pass's summed cost lies within this fraction of the lowest are tied, and
+    /// the smoothest of them ([`roughness`]) is returned (0: the cheapest alone).
+    pub tie_margin: f64,
 }
 
 impl Default for TrackParams {
@@ -230,6 +239,7 @@ impl Default for TrackParams {
             fuse_deg: 5.0,
             tracks: 2,
             fuse_tracks: true,
+            tie_margin: 0.02,
         }
     }
 }
@@ -311,6 +321,9 @@ impl TrackParams {
         }
         if self.tracks == 0 {
             return bad("tracking needs at least one track");
+        }
+        if !(self.tie_margin >= 0.0 && self.tie_margin.is_finite()) {
+            return bad("the tie margin between tracks must be finite and not negative");
         }
         if self.fuse_deg.is_nan() || self.fuse_deg < 0.0 {
             return bad("the fusion threshold must not be negative");
@@ -440,6 +453,8 @@ pub struct MultiPass {
     /// The summed cost of each independent track's kept pass, in the order run
     /// ([`TrackParams::tracks`]; one entry with a single track).
     pub track_costs: Vec<f64>,
+    /// The [`roughness`] of each independent track's kept pass, in the order run.
+    pub track_roughness: Vec<f64>,
     /// Index of the returned track in `track_costs`.
     pub chosen_track: usize,
     /// Frames whose state was then averaged with the other tracks that agree with it there
@@ -621,6 +636,7 @@ pub fn further_passes<R: Rng + ?Sized>(
     let fused = fuse_agreeing(subspace, params, observations, &runs, &mut frames)?;
     count_work(&mut frames, &runs);
     let kept = passes[chosen].summed_cost;
+    let smooth = roughness(&frames);
     Ok(MultiPass {
         frames,
         passes,
@@ -629,6 +645,7 @@ pub fn further_passes<R: Rng + ?Sized>(
         turned: false,
         twin: false,
         track_costs: vec![kept],
+        track_roughness: vec![smooth],
         chosen_track: 0,
         track_fused: 0,
     })
@@ -636,41 +653,81 @@ pub fn further_passes<R: Rng + ?Sized>(
 
 /// The last step of [`track_passes`]: of the independent `tracks` (each a whole
 /// [`further_passes`] result, track 0 first), the one whose kept pass has the lowest summed
-/// cost is returned (the earlier one on ties), fused with the others where they agree
-/// ([`TrackParams::fuse_tracks`]), with every track's evaluations and time counted on its
-/// frames (tracks that ran concurrently overlap in time, so a frame's milliseconds then add
-/// up to more than the wall-clock time). A single track comes back as it is.
+/// cost is returned, or, among the tracks within [`TrackParams::tie_margin`] of that cost,
+/// the smoothest ([`roughness`]; the earlier one on ties), fused with the others where they
+/// agree ([`TrackParams::fuse_tracks`]), with every track's evaluations and time counted on
+/// its frames (tracks that ran concurrently overlap in time, so a frame's milliseconds then
+/// add up to more than the wall-clock time). A single track comes back as it is.
 pub fn combine_tracks(
     subspace: &MotionSubspace,
     params: &TrackParams,
     observations: &[Observation],
-    tracks: Vec<MultiPass>,
+    mut tracks: Vec<MultiPass>,
 ) -> Result<MultiPass, EstimateError> {
     params.check()?;
-    let mut tracks = tracks.into_iter();
-    let Some(mut best) = tracks.next() else {
+    if tracks.is_empty() {
         return Err(EstimateError::Optim(OptimError::InvalidParameter(
             "no track to combine".into(),
         )));
-    };
-    let mut costs = vec![best.kept_cost()];
-    let mut others: Vec<Vec<FrameResult>> = Vec::new();
-    for (k, run) in tracks.enumerate() {
-        costs.push(run.kept_cost());
-        if run.kept_cost() < best.kept_cost() {
-            others.push(std::mem::replace(&mut best, run).frames);
-            best.chosen_track = k + 1;
-        } else {
-            others.push(run.frames);
-        }
     }
+    let costs: Vec<f64> = tracks.iter().map(MultiPass::kept_cost).collect();
+    let rough: Vec<f64> = tracks.iter().map(|t| roughness(&t.frames)).collect();
+    let chosen = tied_choice(&costs, &rough, params.tie_margin);
+    let mut best = tracks.remove(chosen);
+    let others: Vec<Vec<FrameResult>> = tracks.into_iter().map(|t| t.frames).collect();
     if params.fuse_tracks {
         best.track_fused =
             fuse_agreeing(subspace, params, observations, &others, &mut best.frames)?;
     }
     count_work(&mut best.frames, &others);
     best.track_costs = costs;
+    best.track_roughness = rough;
+    best.chosen_track = chosen;
     Ok(best)
+}
+
+/// The index chosen among tracks with summed costs `costs` and roughness `rough`: of those
+/// whose cost is within `margin` (a fraction) of the lowest, the smoothest, the earlier one
+/// on ties (with `margin` 0, the cheapest).
+fn tied_choice(costs: &[f64], rough: &[f64], margin: f64) -> usize {
+    let low = costs.iter().copied().fold(f64::INFINITY, f64::min);
+    let limit = if margin > 0.0 {
+        low * (1.0 + margin)
+    } else {
+        low
+    };
+    let mut chosen: Option<usize> = None;
+    for (k, &c) in costs.iter().enumerate() {
+        if c.is_nan() || c > limit {
+            continue;
+        }
+        match chosen {
+            None => chosen = Some(k),
+            Some(j) if margin > 0.0 && rough[k] < rough[j] => chosen = Some(k),
+            Some(_) => {}
+        }
+    }
+    chosen.unwrap_or(0)
+}
+
+/// How much a track jitters: the mean over its interior frames of the mean absolute
+/// difference (degrees, over the joint DOFs, as Eq. 9) between a frame's joint angles and
+/// the midpoint of its two neighbours' (0 with fewer than three frames). The motion at
+/// 30 Hz is smooth, so this is about 0.6–0.9° for a track that follows it; a track that
+/// jumps between basins or swaps the legs for a frame is rougher.
+pub fn roughness(frames: &[FrameResult]) -> f64 {
+    if frames.len() < 3 {
+        return 0.0;
+    }
+    let mut mid = Vec::new();
+    let mut sum = 0.0;
+    for w in frames.windows(3) {
+        let (a, b) = (&w[0].estimate.joints, &w[2].estimate.joints);
+        mid.clear();
+        mid.extend(a.iter().zip(b).map(|(x, y)| x + 0.5 * wrap_deg(y - x)));
+        sum += joint_error_deg(&mid, &w[1].estimate.joints);
+    }
+    sum / (frames.len() - 2) as f64
 }
 
 /// Replaces each frame of the kept pass `frames` (already taken out of `runs`, where it
@@ -1889,6 +1946,7 @@ mod tests {
         let (sub, obs) = walk_observations(&mut rng, 0..24);
         let mut p = quick_params();
         p.turned_start = false;
+        p.tie_margin = 0.0;
         // One track: the same as before the option existed, and the RNG is left where the
         // track left it.
         let (mut r1, mut r2) = (rng.clone(), rng.clone());
@@ -1957,6 +2015,81 @@ mod tests {
             m.frames.iter().map(|f| f.estimate.coords.clone()).collect()
         };
         assert_eq!(coords(&serial), coords(&three));
+        // Every track tied (a margin of 100 %): the smoothest is written, from the same
+        // tracks.
+        p.tie_margin = 1.0;
+        let mut r5 = rng.clone();
+        let tied = track_passes(&sub, &p, &obs, &mut r5, |_| {}).unwrap();
+        assert_eq!(tied.track_costs, three.track_costs);
+        assert_eq!(tied.track_roughness.len(), 3);
+        let smoothest = (0..3)
+            .min_by(|&a, &b| tied.track_roughness[a].total_cmp(&tied.track_roughness[b]))
+            .unwrap();
+        assert_eq!(tied.chosen_track, smoothest);
+    }
+
+    #[test]
+    fn roughness_is_zero_on_a_steady_motion_and_the_jitter_on_a_zigzag() {
+        let frame = |v: f64| FrameResult {
+            estimate: Estimate {
+                global: [0.0; 3],
+                heading: [0.0; 3],
+                coords: Vec::new(),
+                joints: vec![v, -2.0 * v, 179.0 + v],
+                cost: 0.0,
+                evaluations: 0,
+            },
+            millis: 0.0,
+            reinit: false,
+            flipped: false,
+            mirrored: false,
+        };
+        // A steady 0.5° per frame, wrapping across ±180° in the third DOF: no jitter.
+        let ramp: Vec<FrameResult> = (0..6).map(|k| frame(0.5 * k as f64)).collect();
+        assert!(roughness(&ramp) < 1e-12, "{}", roughness(&ramp));
+        // ±1° about a constant: each interior frame lies 2°, 4° and 2° (across ±180°) from
+        // the midpoint of its neighbours in the three DOFs.
+        let zigzag: Vec<FrameResult> = (0..6)
+            .map(|k| frame(if k % 2 == 0 { 1.0 } else { -1.0 }))
+            .collect();
+        let expected = (2.0 + 4.0 + 2.0) / 3.0;
+        assert!(
+            (roughness(&zigzag) - expected).abs() < 1e-12,
+            "{}",
+            roughness(&zigzag)
+        );
+        assert_eq!(roughness(&ramp[..2]), 0.0);
+    }
+
+    #[test]
+    fn tied_tracks_go_to_the_smoothest_and_a_zero_margin_to_the_cheapest() {
+        let costs = [100.0, 101.5, 120.0];
+        let rough = [0.9, 0.6, 0.1];
+        assert_eq!(tied_choice(&costs, &rough, 0.0), 0);
+        assert_eq!(tied_choice(&costs, &rough, 0.01), 0);
+        assert_eq!(tied_choice(&costs, &rough, 0.02), 1);
+        assert_eq!(tied_choice(&costs, &rough, 0.5), 2);
+        // Equal costs: the earlier without a margin, the smoother with one.
+        assert_eq!(tied_choice(&[5.0, 5.0], &[1.0, 0.0], 0.0), 0);
+        assert_eq!(tied_choice(&[5.0, 5.0], &[1.0, 0.0], 0.02), 1);
+        // Equal roughness: the earlier.
+        assert_eq!(tied_choice(&[5.0, 5.0], &[1.0, 1.0], 0.02), 0);
+        assert!(
+            TrackParams {
+                tie_margin: -0.1,
+                ..TrackParams::default()
+            }
+            .check()
+            .is_err()
+        );
+        assert!(
+            TrackParams {
+                tie_margin: f64::INFINITY,
+                ..TrackParams::default()
+            }
+            .check()
+            .is_err()
+        );
     }
 
     #[test]
