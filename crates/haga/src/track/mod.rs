@@ -56,7 +56,7 @@
 //!   Where the kept passes' summed costs of two tracks lie within `tie_margin` (default 2 %)
 //!   of each other, the fitness cannot tell them apart, and the smoother track
 //!   ([`roughness`]) is returned instead of the cheaper (session 19: 3.18° → 3.14° over 90
-//!   held-out runs, 7 of the 8 changed runs better).
+//!   held-out runs, all 7 changed runs better).
 //! * **Posture adaptation** for people the subspace has not seen: [`adapt`] (one track).
 //! * **Offline smoothing** of a tracked sequence: [`smooth`].
 //! * **Best of recombinant and candidates**: the recombinant of Eq. (14) is evaluated and
