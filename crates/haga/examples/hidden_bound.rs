@@ -101,10 +101,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             adapted_floor(&visible)?,
             adapted_floor(&all)?
         );
-        let tm: Vec<f64> = hidden
-            .iter()
-            .map(|&k| truth.iter().map(|t| t.joints[k]).sum::<f64>() / truth.len() as f64)
-            .collect();
+        let tm: Vec<f64> = hidden.iter().map(|&k| mean_t[k]).collect();
         for ((&k, a), b) in hidden.iter().zip(&tm).zip(&mean_h) {
             print!("{}={:.0}/{:.0} ", sub.dof_names[k], a, b);
         }

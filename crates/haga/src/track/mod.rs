@@ -469,6 +469,15 @@ impl MultiPass {
             .get(self.chosen)
             .map_or(f64::INFINITY, |p| p.summed_cost)
     }
+
+    /// The [`roughness`] of the kept frames, as [`further_passes`] recorded it (computed
+    /// afresh for a value built without it).
+    pub fn kept_roughness(&self) -> f64 {
+        self.track_roughness
+            .get(self.chosen_track)
+            .copied()
+            .unwrap_or_else(|| roughness(&self.frames))
+    }
 }
 
 /// Tracks a whole sequence in `params.passes` passes (beyond the paper).
@@ -671,7 +680,7 @@ pub fn combine_tracks(
         )));
     }
     let costs: Vec<f64> = tracks.iter().map(MultiPass::kept_cost).collect();
-    let rough: Vec<f64> = tracks.iter().map(|t| roughness(&t.frames)).collect();
+    let rough: Vec<f64> = tracks.iter().map(MultiPass::kept_roughness).collect();
     let chosen = tied_choice(&costs, &rough, params.tie_margin);
     let mut best = tracks.remove(chosen);
     let others: Vec<Vec<FrameResult>> = tracks.into_iter().map(|t| t.frames).collect();
@@ -691,11 +700,7 @@ pub fn combine_tracks(
 /// on ties (with `margin` 0, the cheapest).
 fn tied_choice(costs: &[f64], rough: &[f64], margin: f64) -> usize {
     let low = costs.iter().copied().fold(f64::INFINITY, f64::min);
-    let limit = if margin > 0.0 {
-        low * (1.0 + margin)
-    } else {
-        low
-    };
+    let limit = low * (1.0 + margin);
     let mut chosen: Option<usize> = None;
     for (k, &c) in costs.iter().enumerate() {
         if c.is_nan() || c > limit {
