@@ -63,6 +63,27 @@ fn estimate_track_and_eval_work_end_to_end() {
         assert_eq!(m.len(), 1);
         assert_eq!(m.frames[0].joints.len(), 56);
     }
+    // HAGA's open settings: the paper's first round (one random centre) with N = 10 runs
+    // another search than the default; N = 0 is refused and writes nothing.
+    let paper_haga = |archive: &str, out: &str| {
+        haga()
+            .arg("estimate")
+            .arg(d.join("frames/frame_00001.png"))
+            .arg("--model")
+            .arg(d.join("walk.json"))
+            .arg("--out")
+            .arg(d.join(out))
+            .args(["--budget", "300", "--haga-first-round", "random"])
+            .args(["--haga-archive", archive])
+            .assert()
+    };
+    paper_haga("10", "haga_paper.amc").success();
+    assert_ne!(
+        std::fs::read(d.join("haga_paper.amc")).unwrap(),
+        std::fs::read(d.join("haga.amc")).unwrap()
+    );
+    paper_haga("0", "haga_none.amc").code(2);
+    assert!(!d.join("haga_none.amc").exists());
     // Tracking with one and two threads gives the same motion.
     for (threads, out) in [("1", "t1"), ("2", "t2")] {
         track(d, "frames", out, &["--threads", threads, "--seed", "3"])

@@ -87,6 +87,39 @@ impl std::str::FromStr for OptimizerKind {
     }
 }
 
+/// The two settings of HAGA that the paper leaves open (see [`crate::optim::haga`]):
+/// how many best chromosomes cut the next round's domain (`N` of Eq. 7), and whether the
+/// first round searches the global rotation from every k-means centre or from one chosen
+/// at random (§4.3.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HagaSettings {
+    /// `N` of Eq. (7).
+    pub archive: usize,
+    /// The first round runs one chain from each k-means centre (`false`: from one chosen
+    /// at random, as the paper does).
+    pub each_centre: bool,
+}
+
+impl Default for HagaSettings {
+    /// N = 30, every centre (session 20; the single-image default).
+    fn default() -> Self {
+        Self {
+            archive: 30,
+            each_centre: true,
+        }
+    }
+}
+
+impl HagaSettings {
+    /// N = 10 with one random centre: the paper's first round, and haga's HAGA until
+    /// session 20. The tracker's initialisation keeps it ([`crate::track::TrackParams`]):
+    /// its defaults were tuned with it, and the newer settings measured no better there.
+    pub const ONE_CENTRE: Self = Self {
+        archive: 10,
+        each_centre: false,
+    };
+}
+
 /// Parameters of [`estimate`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct EstimateParams {
@@ -104,6 +137,8 @@ pub struct EstimateParams {
     pub margin: f64,
     /// AGA parameters (for AGA and HAGA; default the paper's `S_t = 3, N_t = 3, E_t = 5`).
     pub aga: AgaParams,
+    /// HAGA's archive size and first round (default [`HagaSettings::default`]).
+    pub haga: HagaSettings,
     /// Independent runs sharing the budget; the lowest cost wins (1: a single run).
     pub restarts: usize,
 }
@@ -118,6 +153,7 @@ impl Default for EstimateParams {
             roll_deg: 30.0,
             margin: 0.1,
             aga: AgaParams::default(),
+            haga: HagaSettings::default(),
             restarts: 1,
         }
     }
@@ -202,11 +238,18 @@ pub fn pose_space(subspace: &MotionSubspace, params: &EstimateParams) -> PoseSpa
 }
 
 /// The paper's HAGA preset for a pose space: first round over the global rotation with the
-/// body at a k-means centre, yaw circular.
-pub fn haga_preset(subspace: &MotionSubspace, space: &PoseSpace, aga: AgaParams) -> Haga {
+/// body at the k-means centres (`haga`: from each, or one at random), yaw circular.
+pub fn haga_preset(
+    subspace: &MotionSubspace,
+    space: &PoseSpace,
+    aga: AgaParams,
+    haga: HagaSettings,
+) -> Haga {
     Haga {
         params: HagaParams {
             aga,
+            archive: haga.archive,
+            first_round_each_base: haga.each_centre,
             first_round_free: GLOBAL_GENES.to_vec(),
             first_round_bases: subspace
                 .centres
@@ -219,18 +262,21 @@ pub fn haga_preset(subspace: &MotionSubspace, space: &PoseSpace, aga: AgaParams)
     }
 }
 
-/// Runs optimizer `kind` on a problem (shared by [`estimate`] and the experiments).
+/// Runs `params.optimizer` (with `params.aga` and `params.haga`) on a problem (shared by
+/// [`estimate`] and the experiments).
 pub fn run_optimizer<F: crate::optim::CostFunction, R: Rng + ?Sized>(
-    kind: OptimizerKind,
+    params: &EstimateParams,
     subspace: &MotionSubspace,
     space: &PoseSpace,
-    aga: AgaParams,
     problem: &mut Problem<F>,
     rng: &mut R,
     observer: &mut dyn Observer,
 ) -> Result<OptimResult, OptimError> {
-    match kind {
-        OptimizerKind::Haga => haga_preset(subspace, space, aga).minimize(problem, rng, observer),
+    let aga = params.aga;
+    match params.optimizer {
+        OptimizerKind::Haga => {
+            haga_preset(subspace, space, aga, params.haga).minimize(problem, rng, observer)
+        }
         OptimizerKind::Aga => Aga { params: aga }.minimize(problem, rng, observer),
         OptimizerKind::Cmaes => CmaEs {
             params: CmaEsParams {
@@ -352,15 +398,7 @@ fn restart<R: Rng + ?Sized>(
     let runs = params.restarts.max(1);
     let share = params.budget / runs + usize::from(run < params.budget % runs);
     let mut problem = Problem::new(PoseCost::new(fitness, space.clone()), share);
-    run_optimizer(
-        params.optimizer,
-        subspace,
-        space,
-        params.aga,
-        &mut problem,
-        rng,
-        observer,
-    )
+    run_optimizer(params, subspace, space, &mut problem, rng, observer)
 }
 
 /// The lowest-cost restart (the first among equals), with the evaluations of all.

@@ -42,6 +42,8 @@ pub struct Args {
     seed: u64,
     #[command(flatten)]
     body: super::FitnessArgs,
+    #[command(flatten)]
+    haga: super::HagaArgs,
     /// Foreground threshold (0–255).
     #[arg(long, default_value_t = 127)]
     threshold: u8,
@@ -79,6 +81,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         optimizer: args.optimizer,
         budget: args.budget,
         restarts: args.restarts,
+        haga: args.haga.settings(),
         ..EstimateParams::default()
     };
     args.body.apply(&mut params.fitness)?;

@@ -89,6 +89,8 @@ pub struct StaticArgs {
     cost: haga::shape::CostKind,
     #[command(flatten)]
     body: super::FitnessArgs,
+    #[command(flatten)]
+    haga: super::HagaArgs,
     /// Output folder: static.md, static.json, images.csv, table3.md, fig8.png/svg.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -308,6 +310,7 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
                 pitch_deg: a.tilt,
                 roll_deg: a.tilt,
                 fitness,
+                haga: a.haga.settings(),
                 ..EstimateParams::default()
             };
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(frame_seed(seed, i));
@@ -374,13 +377,19 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
     let mut md = String::new();
     outln!(
         md,
-        "Single-image estimation: {} (every {} frames), noise {}, budget {} evaluations, {} seeds, {} thread(s).",
+        "Single-image estimation: {} (every {} frames), noise {}, budget {} evaluations, {} seeds, {} thread(s); HAGA with N = {} and its first round from {}.",
         amc_path.display(),
         a.every,
         a.noise,
         a.budget,
         a.seeds,
-        a.threads
+        a.threads,
+        a.haga.haga_archive,
+        if a.haga.settings().each_centre {
+            "every k-means centre"
+        } else {
+            "one random k-means centre"
+        }
     );
     outln!(
         md,
@@ -457,6 +466,8 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
             "amc": amc_path.display().to_string(),
             "every": a.every, "noise": a.noise, "budget": a.budget, "seeds": a.seeds,
             "threads": a.threads, "views": views,
+            "haga_archive": a.haga.haga_archive,
+            "haga_first_round": a.haga.haga_first_round,
             "floor_deg": floor, "mean_pose_deg": mean_pose, "rows": rows,
         }),
     )?;

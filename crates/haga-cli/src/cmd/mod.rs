@@ -121,6 +121,31 @@ impl FitnessArgs {
     }
 }
 
+/// HAGA's two settings that the paper leaves open, shared by the single-image commands.
+#[derive(Debug, Clone, clap::Args)]
+pub struct HagaArgs {
+    /// HAGA: how many of the best chromosomes so far cut the next round's search domain
+    /// (N of Eq. 7)
+    #[arg(long, value_name = "N", default_value_t = 30,
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub haga_archive: u32,
+    /// HAGA's first round over the global rotation: from `each` k-means centre in turn, or
+    /// from one chosen at `random` (the paper's)
+    #[arg(long, value_name = "each|random", default_value = "each",
+          value_parser = ["each", "random"])]
+    pub haga_first_round: String,
+}
+
+impl HagaArgs {
+    /// The library's settings.
+    pub fn settings(&self) -> haga::estimate::HagaSettings {
+        haga::estimate::HagaSettings {
+            archive: self.haga_archive as usize,
+            each_centre: self.haga_first_round == "each",
+        }
+    }
+}
+
 /// Writes an output file atomically, with the path in the error.
 pub fn write_output(path: &Path, bytes: &[u8]) -> Result<()> {
     haga::io::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))

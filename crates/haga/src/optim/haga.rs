@@ -10,8 +10,22 @@
 //! * **Spread**: the standard deviation by default; Eq. (8) literally multiplies the
 //!   variance (`use_variance`), which shrinks far faster for genes in (0, 1).
 //! * **First round** (§4.3.1): only the genes in `first_round_free` (the global rotation)
-//!   are searched; the others are fixed to one of `first_round_bases` chosen at random
-//!   (the k-means centres of the subspace), and only the searched genes' domains shrink.
+//!   are searched; the others are fixed to one of `first_round_bases` (the k-means centres
+//!   of the subspace), and only the searched genes' domains shrink. The paper fixes them to
+//!   a centre chosen at random; by default (`first_round_each_base`) the first round instead
+//!   runs one annealing chain from each centre in turn, all into the same archive. With one
+//!   random centre, a centre whose legs are in the other phase of the gait fits best with
+//!   the body turned by about 180°, and the next domain is cut around that heading
+//!   (session 20: on single images the yaw was 50–70° off on average).
+//! * **Archive size** `N` (Eq. 7): the paper leaves it to experiment; 30 by default. The
+//!   archive holds the best chromosomes of all evaluations so far, and a (1+1) chain's 10
+//!   best lie close together, so with N = 10 the second round's domain was cut around one
+//!   chain's end point. Measured in session 20 on single images of 07_05 (walking model
+//!   from 07_01) and 09_01 (running model from 09_02), both views, 6 seeds, 1,500
+//!   evaluations (`haga experiment static … --optimizers haga`), left–right resolved:
+//!   N = 10 with one random centre 6.33° / 6.03°; N = 30 with every centre 6.36° / 4.63°;
+//!   N = 60 with every centre 6.08° / 4.89°; at 750 evaluations 6.33° / 6.10°, 6.41° / 4.94°
+//!   and 6.36° / 5.27°.
 //! * **Circular genes** (yaw): their mean is the circular mean, their domain may wrap past
 //!   0/1 and genes are wrapped back before evaluation.
 //! * **Budget**: after `S_t` rounds, rounds continue in the last domain until the budget is
@@ -29,7 +43,8 @@ use rand::{Rng, RngExt};
 pub struct HagaParams {
     /// The AGA parameters; `aga.stop` (S_t) is the number of HAGA rounds.
     pub aga: AgaParams,
-    /// `N`: how many best chromosomes define the next domain.
+    /// `N`: how many best chromosomes define the next domain (default 30; see the module
+    /// documentation).
     pub archive: usize,
     /// `c` of Eq. (8).
     pub c: f64,
@@ -37,8 +52,11 @@ pub struct HagaParams {
     pub use_variance: bool,
     /// Genes searched in the first round (empty: all genes from the start).
     pub first_round_free: Vec<usize>,
-    /// Gene vectors for the frozen genes of the first round; one is chosen at random.
+    /// Gene vectors for the frozen genes of the first round.
     pub first_round_bases: Vec<Vec<f64>>,
+    /// The first round runs one annealing chain from each of `first_round_bases`, in order
+    /// (default); `false`: from one chosen at random, as in the paper.
+    pub first_round_each_base: bool,
     /// Genes that wrap around (yaw).
     pub circular: Vec<usize>,
     /// Smallest domain width per gene.
@@ -49,11 +67,12 @@ impl Default for HagaParams {
     fn default() -> Self {
         Self {
             aga: AgaParams::default(),
-            archive: 10,
+            archive: 30,
             c: 3.0,
             use_variance: false,
             first_round_free: Vec::new(),
             first_round_bases: Vec::new(),
+            first_round_each_base: true,
             circular: Vec::new(),
             min_width: 1e-3,
         }
@@ -163,6 +182,9 @@ impl Optimizer for Haga {
             let (free, base): (Vec<usize>, Vec<f64>) = if first {
                 let base = if p.first_round_bases.is_empty() {
                     vec![0.5; n]
+                } else if p.first_round_each_base {
+                    // Each base gets its own chain below.
+                    p.first_round_bases[0].clone()
                 } else {
                     p.first_round_bases[rng.random_range(0..p.first_round_bases.len())].clone()
                 };
@@ -180,7 +202,22 @@ impl Optimizer for Haga {
                 // The first round's archive must only hold its own chromosomes.
                 archive.items.clear();
             }
-            let finished = anneal_run(&p.aga, &mut inner, &domain, &mut archive, rng);
+            let finished = if first && p.first_round_each_base && p.first_round_bases.len() > 1 {
+                // One chain from each base, all into the archive: its N best then show
+                // whether the bases agree on the global rotation.
+                let mut domain = domain;
+                let mut finished = true;
+                for b in &p.first_round_bases {
+                    domain.base.clone_from(b);
+                    if !anneal_run(&p.aga, &mut inner, &domain, &mut archive, rng) {
+                        finished = false;
+                        break;
+                    }
+                }
+                finished
+            } else {
+                anneal_run(&p.aga, &mut inner, &domain, &mut archive, rng)
+            };
             // Eqs. (7)–(8): the next domain from the N best chromosomes.
             let mut spread = vec![0.0; n];
             if !archive.items.is_empty() && round < p.aga.stop.max(1) + 1 {
@@ -382,5 +419,78 @@ mod tests {
                 .unwrap(),
             r
         );
+    }
+    /// Records which values of frozen gene 2 the first round evaluated (gene 0 is free).
+    struct Bases {
+        seen: Vec<f64>,
+        calls: usize,
+        first_round: usize,
+    }
+    impl CostFunction for Bases {
+        fn dim(&self) -> usize {
+            3
+        }
+        fn cost(&mut self, g: &[f64]) -> f64 {
+            self.calls += 1;
+            if self.calls <= self.first_round && !self.seen.contains(&g[2]) {
+                self.seen.push(g[2]);
+            }
+            // Best with the third base (gene 2 = 0.7) and gene 0 at 0.4.
+            (g[0] - 0.4).powi(2) + (g[1] - 0.5).powi(2) + (g[2] - 0.7).powi(2)
+        }
+    }
+
+    #[test]
+    fn the_first_round_runs_a_chain_from_every_base_unless_told_otherwise() {
+        let bases = vec![
+            vec![0.0, 0.5, 0.1],
+            vec![0.0, 0.5, 0.3],
+            vec![0.0, 0.5, 0.7],
+            vec![0.0, 0.5, 0.9],
+        ];
+        for each in [true, false] {
+            let params = HagaParams {
+                first_round_free: vec![0],
+                first_round_bases: bases.clone(),
+                first_round_each_base: each,
+                ..Default::default()
+            };
+            let mut trace = Trace::default();
+            let mut p = Problem::new(
+                Bases {
+                    seen: Vec::new(),
+                    calls: 0,
+                    first_round: usize::MAX,
+                },
+                1500,
+            );
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2);
+            Haga {
+                params: params.clone(),
+            }
+            .minimize(&mut p, &mut rng, &mut trace)
+            .unwrap();
+            // Again, counting only the first round's evaluations.
+            let first_round = trace.rounds[0].1;
+            let mut p = Problem::new(
+                Bases {
+                    seen: Vec::new(),
+                    calls: 0,
+                    first_round,
+                },
+                1500,
+            );
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2);
+            let r = Haga { params }
+                .minimize(&mut p, &mut rng, &mut super::super::NoObserver)
+                .unwrap();
+            let seen = &p.function().seen;
+            if each {
+                assert_eq!(seen, &vec![0.1, 0.3, 0.7, 0.9]);
+            } else {
+                assert_eq!(seen.len(), 1, "{seen:?}");
+            }
+            assert!(r.cost < 0.05, "each {each}: cost {}", r.cost);
+        }
     }
 }

@@ -106,7 +106,9 @@ pub use adapt::{
 pub use sides::consistent_sides;
 pub use smooth::smooth_track;
 
-use crate::estimate::{Estimate, EstimateError, EstimateParams, Twins, estimate, pose_space};
+use crate::estimate::{
+    Estimate, EstimateError, EstimateParams, HagaSettings, Twins, estimate, pose_space,
+};
 use crate::fitness::{Fitness, FitnessBuffers};
 use crate::kinematics::{joint_error_deg, wrap_deg};
 use crate::optim::OptimError;
@@ -154,7 +156,10 @@ pub struct TrackParams {
     /// Constant-velocity prediction factor (0: none, the paper).
     pub momentum: f64,
     /// Single-image estimation for the first frame and re-initialisations (default: HAGA,
-    /// 3,000 evaluations in 4 parallel restarts; 6,000 in [`TrackParams::paper`]).
+    /// 3,000 evaluations in 4 parallel restarts; 6,000 in [`TrackParams::paper`]). Its HAGA
+    /// keeps [`HagaSettings::ONE_CENTRE`], the settings the tracker was tuned with: session
+    /// 20's single-image settings measured +0.07 ± 0.06° on the 90 held-out runs (3.14° →
+    /// 3.21°) and 6.69° → 6.65° on subject 35's development walks, no gain.
     pub init: EstimateParams,
     /// Re-initialise when the cost exceeds this factor × the recent median (∞: never).
     pub reinit_factor: f64,
@@ -224,6 +229,7 @@ impl Default for TrackParams {
             init: EstimateParams {
                 budget: 3000,
                 restarts: 4,
+                haga: HagaSettings::ONE_CENTRE,
                 ..EstimateParams::default()
             },
             reinit_factor: 2.0,
