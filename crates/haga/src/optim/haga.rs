@@ -23,9 +23,8 @@
 //!   chain's end point. Measured in session 20 on single images of 07_05 (walking model
 //!   from 07_01) and 09_01 (running model from 09_02), both views, 6 seeds, 1,500
 //!   evaluations (`haga experiment static … --optimizers haga`), left–right resolved:
-//!   N = 10 with one random centre 6.33° / 6.03°; N = 30 with every centre 6.36° / 4.63°;
-//!   N = 60 with every centre 6.08° / 4.89°; at 750 evaluations 6.33° / 6.10°, 6.41° / 4.94°
-//!   and 6.36° / 5.27°.
+//!   N = 10 with one random centre 6.33° / 6.03°, N = 30 with every centre 6.15° / 4.66°;
+//!   at 750 evaluations 6.33° / 6.10° and 6.45° / 5.11° (docs/experiments.md has N = 60).
 //! * **Circular genes** (yaw): their mean is the circular mean, their domain may wrap past
 //!   0/1 and genes are wrapped back before evaluation.
 //! * **Budget**: after `S_t` rounds, rounds continue in the last domain until the budget is
