@@ -9,7 +9,8 @@
 //! tilt, cmaes, noise, yaw, seed, flip, reinit, fuse (the passes' fusion threshold), dist
 //! (the fitness's camera distance in body heights, 0: orthographic), cells and iso (the
 //! outline grid and iso level), points (boundary points per shape, both sides; the paper: 100),
-//! tie (the tie margin between independent tracks; 0: the cheaper track alone),
+//! tie (the tie margin between independent tracks; 0: the cheaper track alone), haga
+//! (1: the initialisation's HAGA with the single-image settings, `HagaSettings::default()`),
 //! and `oracle=1` (restart every frame from the true pose: what the fitness allows locally),
 //! `oracle0=1` (start from the true pose on the first frame only: what the initialisation costs),
 //! `passes=N` (tracking passes, default 2; `VERBOSE`, `oracle` and `oracle0` step the frames
@@ -127,6 +128,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "fuse" => tp.fuse_deg = x,
             "fusetracks" => tp.fuse_tracks = x > 0.0,
             "tie" => tp.tie_margin = x,
+            // haga=1: the initialisation's HAGA with the single-image settings (N = 30,
+            // every k-means centre) instead of the tracker's (N = 10, one random centre).
+            "haga" => {
+                tp.init.haga = if x > 0.0 {
+                    haga::estimate::HagaSettings::default()
+                } else {
+                    haga::estimate::HagaSettings::ONE_CENTRE
+                }
+            }
             "twinstart" => tp.twin_start = x > 0.0,
             "dist" => tp.init.fitness.outline.distance = x,
             "cells" => tp.init.fitness.outline.cells = x as usize,
