@@ -54,6 +54,8 @@ fn estimate_track_and_eval_work_end_to_end() {
         );
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         assert_eq!(v["evaluations"], 300);
+        assert_eq!(v["haga_archive"], 30);
+        assert_eq!(v["haga_first_round"], "each");
         assert!(v["cost"].as_f64().unwrap().is_finite());
         let s = haga::mocap::Skeleton::from_asf_file(
             haga::data::locate_data(None).unwrap().join("cmu/07.asf"),

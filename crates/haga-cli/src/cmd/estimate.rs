@@ -119,6 +119,9 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             "heading_deg": {"yaw": e.heading[0], "pitch": e.heading[1], "roll": e.heading[2]},
             "subspace_coordinates": e.coords,
             "rounds": trace.rounds.len(),
+            "haga_archive": params.haga.archive,
+            "haga_first_round": args.haga.haga_first_round,
+            "seed": args.seed,
             "out": args.out.display().to_string(),
         });
         outln!(text, "{}", serde_json::to_string_pretty(&v)?);
