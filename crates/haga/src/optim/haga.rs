@@ -178,45 +178,41 @@ impl Optimizer for Haga {
         while !inner.exhausted() {
             round += 1;
             let first = round == 1 && !p.first_round_free.is_empty();
-            let (free, base): (Vec<usize>, Vec<f64>) = if first {
-                let base = if p.first_round_bases.is_empty() {
-                    vec![0.5; n]
+            // The round runs one annealing chain from each of its bases, all into the
+            // archive: in the first round one per k-means centre (`first_round_each_base`;
+            // the archive's N best then show whether the centres agree on the global
+            // rotation) or one chosen at random, later from the archive's best.
+            let (free, bases): (Vec<usize>, Vec<Vec<f64>>) = if first {
+                let bases = if p.first_round_bases.is_empty() {
+                    vec![vec![0.5; n]]
                 } else if p.first_round_each_base {
-                    // Each base gets its own chain below.
-                    p.first_round_bases[0].clone()
+                    p.first_round_bases.clone()
                 } else {
-                    p.first_round_bases[rng.random_range(0..p.first_round_bases.len())].clone()
+                    let k = rng.random_range(0..p.first_round_bases.len());
+                    vec![p.first_round_bases[k].clone()]
                 };
-                (p.first_round_free.clone(), base)
+                (p.first_round_free.clone(), bases)
             } else {
                 let base = archive.items.first().map_or(vec![0.5; n], |b| b.1.clone());
-                ((0..n).collect(), base)
-            };
-            let domain = Domain {
-                bounds: free.iter().map(|&k| bounds[k]).collect(),
-                free: free.clone(),
-                base,
+                ((0..n).collect(), vec![base])
             };
             if first {
                 // The first round's archive must only hold its own chromosomes.
                 archive.items.clear();
             }
-            let finished = if first && p.first_round_each_base && p.first_round_bases.len() > 1 {
-                // One chain from each base, all into the archive: its N best then show
-                // whether the bases agree on the global rotation.
-                let mut domain = domain;
-                let mut finished = true;
-                for b in &p.first_round_bases {
-                    domain.base.clone_from(b);
-                    if !anneal_run(&p.aga, &mut inner, &domain, &mut archive, rng) {
-                        finished = false;
-                        break;
-                    }
-                }
-                finished
-            } else {
-                anneal_run(&p.aga, &mut inner, &domain, &mut archive, rng)
+            let mut domain = Domain {
+                bounds: free.iter().map(|&k| bounds[k]).collect(),
+                free: free.clone(),
+                base: Vec::new(),
             };
+            let mut finished = true;
+            for base in bases {
+                domain.base = base;
+                if !anneal_run(&p.aga, &mut inner, &domain, &mut archive, rng) {
+                    finished = false;
+                    break;
+                }
+            }
             // Eqs. (7)–(8): the next domain from the N best chromosomes.
             let mut spread = vec![0.0; n];
             if !archive.items.is_empty() && round < p.aga.stop.max(1) + 1 {
