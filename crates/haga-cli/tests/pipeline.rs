@@ -86,6 +86,23 @@ fn estimate_track_and_eval_work_end_to_end() {
     );
     paper_haga("0", "haga_none.amc").code(2);
     assert!(!d.join("haga_none.amc").exists());
+    // One thread, or two that score HAGA's offspring in pairs: the same estimate.
+    for threads in ["1", "2"] {
+        haga()
+            .arg("estimate")
+            .arg(d.join("frames/frame_00001.png"))
+            .arg("--model")
+            .arg(d.join("walk.json"))
+            .arg("--out")
+            .arg(d.join(format!("haga_t{threads}.amc")))
+            .args(["--budget", "300", "--threads", threads])
+            .assert()
+            .success();
+        assert_eq!(
+            std::fs::read(d.join(format!("haga_t{threads}.amc"))).unwrap(),
+            std::fs::read(d.join("haga.amc")).unwrap()
+        );
+    }
     // Tracking with one and two threads gives the same motion.
     for (threads, out) in [("1", "t1"), ("2", "t2")] {
         track(d, "frames", out, &["--threads", threads, "--seed", "3"])

@@ -27,7 +27,9 @@
 use crate::fitness::{Fitness, FitnessParams};
 use crate::kinematics::{Kinematics, heading_angles, heading_rotation, zyx_angles};
 use crate::mocap::{Mirror, MocapError, Pose};
-use crate::optim::pose::{GLOBAL_GENES, PoseCost, PoseSpace, YAW_GENE, root_of_heading};
+use crate::optim::pose::{
+    GLOBAL_GENES, PoseCost, PoseSpace, YAW_GENE, root_of_heading, with_pair_helper,
+};
 use crate::optim::{
     Aga, AgaParams, AnnealedParticleFilter, ApfParams, CmaEs, CmaEsParams, Haga, HagaParams,
     Observer, OptimError, OptimResult, Optimizer, Problem, RandomSearch,
@@ -141,6 +143,10 @@ pub struct EstimateParams {
     pub haga: HagaSettings,
     /// Independent runs sharing the budget; the lowest cost wins (1: a single run).
     pub restarts: usize,
+    /// Let AGA's and HAGA's chains score two offspring at once on two threads when the
+    /// thread pool has more threads than there are restarts (see [`PoseCost::with_helper`]);
+    /// the result is the same either way, only the time changes. Default on.
+    pub paired: bool,
 }
 
 impl Default for EstimateParams {
@@ -155,6 +161,7 @@ impl Default for EstimateParams {
             aga: AgaParams::default(),
             haga: HagaSettings::default(),
             restarts: 1,
+            paired: true,
         }
     }
 }
@@ -397,8 +404,18 @@ fn restart<R: Rng + ?Sized>(
 ) -> Result<OptimResult, OptimError> {
     let runs = params.restarts.max(1);
     let share = params.budget / runs + usize::from(run < params.budget % runs);
-    let mut problem = Problem::new(PoseCost::new(fitness, space.clone()), share);
-    run_optimizer(params, subspace, space, &mut problem, rng, observer)
+    let cost = PoseCost::new(fitness, space.clone());
+    let pairs = params.paired
+        && matches!(params.optimizer, OptimizerKind::Haga | OptimizerKind::Aga)
+        && rayon::current_num_threads() > runs;
+    if !pairs {
+        let mut problem = Problem::new(cost, share);
+        return run_optimizer(params, subspace, space, &mut problem, rng, observer);
+    }
+    with_pair_helper(fitness, space, |helper| {
+        let mut problem = Problem::new(cost.with_helper(helper), share);
+        run_optimizer(params, subspace, space, &mut problem, rng, observer)
+    })
 }
 
 /// The lowest-cost restart (the first among equals), with the evaluations of all.
@@ -580,6 +597,40 @@ mod tests {
             assert_eq!(e.evaluations, one.evaluations);
         }
         assert_eq!(one.evaluations, 300);
+        // A single HAGA or AGA run scores its offspring in pairs on two threads: the same.
+        for optimizer in [OptimizerKind::Haga, OptimizerKind::Aga] {
+            let params = EstimateParams {
+                optimizer,
+                budget: 300,
+                ..EstimateParams::default()
+            };
+            let run = |threads: usize, paired: bool| {
+                let params = EstimateParams {
+                    paired,
+                    ..params.clone()
+                };
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap()
+                    .install(|| {
+                        estimate(
+                            &sub,
+                            &obs,
+                            &params,
+                            &mut Xoshiro256PlusPlus::seed_from_u64(4),
+                        )
+                        .unwrap()
+                    })
+            };
+            let (one, two, off) = (run(1, true), run(2, true), run(2, false));
+            for e in [&two, &off] {
+                assert_eq!(e.cost.to_bits(), one.cost.to_bits());
+                assert_eq!(e.coords, one.coords);
+                assert_eq!(e.heading, one.heading);
+                assert_eq!(e.evaluations, 300);
+            }
+        }
     }
 
     /// 07_01 on its symmetrized skeleton (exact mirror images need equal left and right bone

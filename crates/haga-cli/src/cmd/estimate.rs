@@ -40,6 +40,10 @@ pub struct Args {
     /// Seed of the search.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Worker threads (default: all cores). With two or more, HAGA and AGA score their
+    /// offspring two at a time; the result does not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
     #[command(flatten)]
     body: super::FitnessArgs,
     #[command(flatten)]
@@ -88,7 +92,14 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(args.seed);
     let mut trace = Trace::default();
     let t = std::time::Instant::now();
-    let e = estimate_observed(&model, &obs, &params, &mut rng, &mut trace)?;
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let e = super::track::with_threads(Some(threads), || {
+        Ok(estimate_observed(
+            &model, &obs, &params, &mut rng, &mut trace,
+        )?)
+    })?;
     let ms = t.elapsed().as_secs_f64() * 1e3;
     let pose = e.pose();
     let motion = Motion {

@@ -81,6 +81,11 @@ pub struct StaticArgs {
     /// are single-core latencies).
     #[arg(long, default_value_t = 1)]
     threads: usize,
+    /// Run the images one after the other instead, each on --threads threads (at least 2)
+    /// that score HAGA's and AGA's offspring two at a time: the milliseconds per image are
+    /// then what `haga estimate` takes on this many cores. The estimates are the same.
+    #[arg(long)]
+    paired: bool,
     /// Half-range of the searched pitch and roll (degrees).
     #[arg(long, default_value_t = 30.0)]
     tilt: f64,
@@ -340,9 +345,15 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
                 e.joints,
             ))
         };
-    let results: Vec<(ImageResult, Trace, Vec<f64>)> = with_threads(Some(a.threads), || {
-        jobs.par_iter().map(run_job).collect::<Result<Vec<_>>>()
-    })?;
+    let results: Vec<(ImageResult, Trace, Vec<f64>)> = if a.paired {
+        with_threads(Some(a.threads.max(2)), || {
+            jobs.iter().map(run_job).collect::<Result<Vec<_>>>()
+        })?
+    } else {
+        with_threads(Some(a.threads), || {
+            jobs.par_iter().map(run_job).collect::<Result<Vec<_>>>()
+        })?
+    };
     bar.finish_and_clear();
     // Per-image CSV.
     let mut csv = String::from(
@@ -377,13 +388,20 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
     let mut md = String::new();
     outln!(
         md,
-        "Single-image estimation: {} (every {} frames), noise {}, budget {} evaluations, {} seeds, {} thread(s); HAGA with N = {} and its first round from {}.",
+        "Single-image estimation: {} (every {} frames), noise {}, budget {} evaluations, {} seeds, {}; HAGA with N = {} and its first round from {}.",
         amc_path.display(),
         a.every,
         a.noise,
         a.budget,
         a.seeds,
-        a.threads,
+        if a.paired {
+            format!(
+                "images one at a time, each on {} threads scoring HAGA's and AGA's offspring in pairs",
+                a.threads.max(2)
+            )
+        } else {
+            format!("{} thread(s) running images in parallel", a.threads)
+        },
         a.haga.haga_archive,
         if a.haga.settings().each_centre {
             "every k-means centre"
@@ -465,7 +483,8 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
         &json!({
             "amc": amc_path.display().to_string(),
             "every": a.every, "noise": a.noise, "budget": a.budget, "seeds": a.seeds,
-            "threads": a.threads, "views": views,
+            "threads": if a.paired { a.threads.max(2) } else { a.threads },
+            "paired": a.paired, "views": views,
             "haga_archive": a.haga.haga_archive,
             "haga_first_round": a.haga.haga_first_round,
             "floor_deg": floor, "mean_pose_deg": mean_pose, "rows": rows,

@@ -113,48 +113,110 @@ fn two<R: Rng + ?Sized>(n: usize, rng: &mut R) -> (usize, usize) {
     (a.min(b), a.max(b))
 }
 
-fn mutate<R: Rng + ?Sized>(g: f64, m: Mutation, rng: &mut R) -> f64 {
-    match m {
-        Mutation::Uniform => rng.random::<f64>(),
-        Mutation::Gaussian(s) => (g + s * super::standard_normal(rng)).clamp(0.0, 1.0),
+/// One operator application with its random draws taken (positions and new genes), so
+/// that it can be applied to a chromosome later: every operator draws the same numbers
+/// whatever the genes' values, which is what lets [`anneal_run`] score two offspring at
+/// once and still follow the sequential run exactly.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Move {
+    op: usize,
+    i: usize,
+    j: usize,
+    /// New genes ([`Mutation::Uniform`]) or standard normal deviates (Gaussian), in gene
+    /// order.
+    values: Vec<f64>,
+}
+
+impl Move {
+    /// Draws Table 2's operator `op` (0..5) for `n` genes.
+    fn draw<R: Rng + ?Sized>(&mut self, op: usize, n: usize, m: Mutation, rng: &mut R) {
+        self.op = op;
+        self.values.clear();
+        let value = |rng: &mut R| match m {
+            Mutation::Uniform => rng.random::<f64>(),
+            Mutation::Gaussian(_) => super::standard_normal(rng),
+        };
+        match op {
+            _ if n == 0 => self.op = usize::MAX,
+            0..=2 if n >= 2 => (self.i, self.j) = two(n, rng),
+            3 => {
+                self.i = rng.random_range(0..n);
+                self.values.push(value(rng));
+            }
+            4 => {
+                (self.i, self.j) = if n >= 2 { two(n, rng) } else { (0, 0) };
+                for _ in self.i..=self.j {
+                    self.values.push(value(rng));
+                }
+            }
+            _ => self.op = usize::MAX,
+        }
+    }
+
+    /// Applies the drawn operator to `z` in place.
+    fn apply(&self, z: &mut [f64], m: Mutation) {
+        let new = |g: f64, v: f64| match m {
+            Mutation::Uniform => v,
+            Mutation::Gaussian(s) => (g + s * v).clamp(0.0, 1.0),
+        };
+        let (i, j) = (self.i, self.j);
+        match self.op {
+            0 => z.swap(i, j),                     // exchange
+            1 => z[i..=j].reverse(),               // segment reversion
+            2 => z[i..=j].rotate_right(1),         // segment shift: z_j moves to i
+            3 => z[i] = new(z[i], self.values[0]), // point mutation
+            4 => {
+                for (g, &v) in z[i..=j].iter_mut().zip(&self.values) {
+                    *g = new(*g, v); // segment mutation
+                }
+            }
+            _ => {}
+        }
     }
 }
 
 /// Applies Table 2's operator `op` (0..5) to `z` in place.
 pub fn apply_operator<R: Rng + ?Sized>(op: usize, z: &mut [f64], m: Mutation, rng: &mut R) {
-    let n = z.len();
-    if n == 0 {
-        return;
+    let mut mv = Move::default();
+    mv.draw(op, z.len(), m, rng);
+    mv.apply(z, m);
+}
+
+/// The operators of one evolution step (one, or all five with
+/// [`AgaParams::all_operators_per_step`]), drawn into `moves`.
+fn draw_step<R: Rng + ?Sized>(
+    params: &AgaParams,
+    step: usize,
+    n: usize,
+    moves: &mut Vec<Move>,
+    rng: &mut R,
+) {
+    let ops = if params.all_operators_per_step { 5 } else { 1 };
+    moves.resize_with(ops, Move::default);
+    for (k, mv) in moves.iter_mut().enumerate() {
+        let op = if params.all_operators_per_step {
+            k
+        } else {
+            step % 5
+        };
+        mv.draw(op, n, params.mutation, rng);
     }
-    match op {
-        0 if n >= 2 => {
-            let (i, j) = two(n, rng);
-            z.swap(i, j); // exchange
-        }
-        1 if n >= 2 => {
-            let (i, j) = two(n, rng);
-            z[i..=j].reverse(); // segment reversion
-        }
-        2 if n >= 2 => {
-            let (i, j) = two(n, rng);
-            z[i..=j].rotate_right(1); // segment shift: z_j moves to i
-        }
-        3 => {
-            let k = rng.random_range(0..n);
-            z[k] = mutate(z[k], m, rng); // point mutation
-        }
-        4 => {
-            if n >= 2 {
-                let (i, j) = two(n, rng);
-                for g in &mut z[i..=j] {
-                    *g = mutate(*g, m, rng); // segment mutation
-                }
-            } else {
-                z[0] = mutate(z[0], m, rng);
-            }
-        }
-        _ => {}
+}
+
+/// `parent` with the step's `moves` applied, mapped into the full gene vector `full`.
+fn offspring(
+    parent: &[f64],
+    moves: &[Move],
+    m: Mutation,
+    domain: &Domain,
+    child: &mut [f64],
+    full: &mut [f64],
+) {
+    child.copy_from_slice(parent);
+    for mv in moves {
+        mv.apply(child, m);
     }
+    domain.map(child, full);
 }
 
 /// A sub-search: which genes are free, the domain of each free gene inside the unit cube,
@@ -211,8 +273,52 @@ impl Archive {
     }
 }
 
+/// A chain's parent and its best cost.
+struct Chain {
+    z: Vec<f64>,
+    cost: f64,
+    best: f64,
+}
+
+impl Chain {
+    /// Offers an offspring `child` (full genes `full`) of cost `c` to the archive and, under
+    /// the acceptance rule, as the new parent.
+    fn settle<R: Rng + ?Sized>(
+        &mut self,
+        params: &AgaParams,
+        c: f64,
+        child: &[f64],
+        full: &[f64],
+        archive: &mut Archive,
+        rng: &mut R,
+    ) {
+        archive.offer(c, full);
+        let accept = c <= self.cost
+            || match params.acceptance {
+                Acceptance::Elitist => false,
+                Acceptance::Annealed { p_worse } => rng.random::<f64>() < p_worse,
+            };
+        if accept {
+            self.z.copy_from_slice(child);
+            self.cost = c;
+        }
+        self.best = self.best.min(c);
+    }
+}
+
 /// One annealing run (one `s_t` of the pseudocode) over `domain`. Returns false when the
 /// budget ran out.
+///
+/// **Two offspring at once.** When the cost function scores pairs in parallel
+/// ([`CostFunction::pairs`]) and the acceptance is elitist, a step and the next are drawn
+/// from the same parent and scored together, if the next step is sure to be drawn (it is in
+/// the same pass, or the run cannot end after this pass). Elitist acceptance draws no random
+/// numbers and every operator draws the same numbers whatever the genes ([`Move`]), so when
+/// the first offspring is rejected the second is exactly the sequential run's. When the
+/// first is accepted, the second's score is dropped (not counted), and its draws are applied
+/// to the new parent and scored as the next step. The second was scored with the limit from
+/// before the first entered the archive, which is never lower, so every decision is the
+/// sequential run's: the result is bit for bit the same, only faster (a test checks it).
 pub(crate) fn anneal_run<F: CostFunction, R: Rng + ?Sized>(
     params: &AgaParams,
     problem: &mut Problem<F>,
@@ -221,58 +327,99 @@ pub(crate) fn anneal_run<F: CostFunction, R: Rng + ?Sized>(
     rng: &mut R,
 ) -> bool {
     let n = domain.free.len();
-    let mut z: Vec<f64> = (0..n).map(|_| rng.random::<f64>()).collect();
+    let m = params.mutation;
+    let z: Vec<f64> = (0..n).map(|_| rng.random::<f64>()).collect();
     let mut full = domain.base.clone();
     domain.map(&z, &mut full);
-    let Some(mut cost) = problem.cost(&full) else {
+    let Some(cost) = problem.cost(&full) else {
         return false;
     };
     archive.offer(cost, &full);
-    let mut best = cost;
+    let mut chain = Chain {
+        z,
+        cost,
+        best: cost,
+    };
+    let paired = params.acceptance == Acceptance::Elitist && problem.function().pairs();
+    let (mut child, mut child2) = (chain.z.clone(), chain.z.clone());
+    let mut full2 = full.clone();
+    let (mut moves, mut moves2) = (Vec::new(), Vec::new());
+    // The next step's operators are already drawn (a dropped second offspring's).
+    let mut drawn = false;
     let mut non_improving = 0;
-    let mut child = z.clone();
+    let mut before = chain.best;
+    let mut in_pass = 0;
     let mut step = 0usize;
-    while non_improving < params.termination {
-        let before = best;
-        for _ in 0..params.equilibrium {
-            child.copy_from_slice(&z);
-            if params.all_operators_per_step {
-                for op in 0..5 {
-                    apply_operator(op, &mut child, params.mutation, rng);
-                }
+    loop {
+        if in_pass == params.equilibrium {
+            if chain.best < before {
+                non_improving = 0;
             } else {
-                apply_operator(step % 5, &mut child, params.mutation, rng);
+                non_improving += 1;
             }
-            step += 1;
-            domain.map(&child, &mut full);
-            // The offspring's exact cost matters only if it can replace the parent or enter
-            // the archive; an annealed acceptance may keep a worse one, so it needs it always.
-            let limit = match params.acceptance {
-                Acceptance::Elitist => cost.max(archive.threshold()),
-                Acceptance::Annealed { .. } => f64::INFINITY,
-            };
+            if non_improving >= params.termination {
+                return true;
+            }
+            in_pass = 0;
+            before = chain.best;
+        }
+        // The offspring's exact cost matters only if it can replace the parent or enter
+        // the archive; an annealed acceptance may keep a worse one, so it needs it always.
+        let limit = match params.acceptance {
+            Acceptance::Elitist => chain.cost.max(archive.threshold()),
+            Acceptance::Annealed { .. } => f64::INFINITY,
+        };
+        if !drawn {
+            draw_step(params, step, n, &mut moves, rng);
+        }
+        offspring(&chain.z, &moves, m, domain, &mut child, &mut full);
+        let next_is_drawn = in_pass + 1 < params.equilibrium
+            || chain.best < before
+            || non_improving + 1 < params.termination;
+        if !(paired && next_is_drawn && problem.remaining() >= 2) {
             let Some(c) = problem.cost_within(&full, limit) else {
                 return false;
             };
-            archive.offer(c, &full);
-            let accept = c <= cost
-                || match params.acceptance {
-                    Acceptance::Elitist => false,
-                    Acceptance::Annealed { p_worse } => rng.random::<f64>() < p_worse,
-                };
-            if accept {
-                z.copy_from_slice(&child);
-                cost = c;
-            }
-            best = best.min(c);
+            chain.settle(params, c, &child, &full, archive, rng);
+            drawn = false;
+            step += 1;
+            in_pass += 1;
+            continue;
         }
-        if best < before {
-            non_improving = 0;
+        draw_step(params, step + 1, n, &mut moves2, rng);
+        offspring(&chain.z, &moves2, m, domain, &mut child2, &mut full2);
+        // The second offspring stands if the first is rejected (costs are never NaN).
+        let parent_cost = chain.cost;
+        let Some((c, c2)) =
+            problem.cost_pair_within(&full, limit, &full2, limit, |c| c > parent_cost)
+        else {
+            return false;
+        };
+        chain.settle(params, c, &child, &full, archive, rng);
+        step += 1;
+        in_pass += 1;
+        if let Some(c2) = c2 {
+            if in_pass == params.equilibrium {
+                // The pass ends here; `next_is_drawn` says the run goes on.
+                non_improving = if chain.best < before {
+                    0
+                } else {
+                    non_improving + 1
+                };
+                in_pass = 0;
+                before = chain.best;
+            }
+            chain.settle(params, c2, &child2, &full2, archive, rng);
+            drawn = false;
+            step += 1;
+            in_pass += 1;
         } else {
-            non_improving += 1;
+            // The first offspring replaced the parent: the second's draws become the next
+            // step's, on the new parent.
+            std::mem::swap(&mut moves, &mut moves2);
+            drawn = true;
         }
     }
-    true
 }
 
 /// The annealed genetic algorithm over the whole unit cube.

@@ -110,6 +110,7 @@ struct Wrapped<'a, F> {
     inner: &'a mut F,
     circular: &'a [usize],
     buf: Vec<f64>,
+    buf2: Vec<f64>,
 }
 
 impl<F: CostFunction> CostFunction for Wrapped<'_, F> {
@@ -120,15 +121,29 @@ impl<F: CostFunction> CostFunction for Wrapped<'_, F> {
         self.cost_within(genes, f64::INFINITY)
     }
     fn cost_within(&mut self, genes: &[f64], limit: f64) -> f64 {
-        self.buf.clear();
-        self.buf.extend(
-            genes
-                .iter()
-                .enumerate()
-                .map(|(k, &g)| fold_gene(g, self.circular.contains(&k))),
-        );
+        fold_into(genes, self.circular, &mut self.buf);
         self.inner.cost_within(&self.buf, limit)
     }
+    fn pairs(&self) -> bool {
+        self.inner.pairs()
+    }
+    fn cost_pair_within(&mut self, a: &[f64], limit_a: f64, b: &[f64], limit_b: f64) -> (f64, f64) {
+        fold_into(a, self.circular, &mut self.buf);
+        fold_into(b, self.circular, &mut self.buf2);
+        self.inner
+            .cost_pair_within(&self.buf, limit_a, &self.buf2, limit_b)
+    }
+}
+
+/// `genes` with the circular ones wrapped and the others clamped, into `out`.
+fn fold_into(genes: &[f64], circular: &[usize], out: &mut Vec<f64>) {
+    out.clear();
+    out.extend(
+        genes
+            .iter()
+            .enumerate()
+            .map(|(k, &g)| fold_gene(g, circular.contains(&k))),
+    );
 }
 
 impl Optimizer for Haga {
@@ -164,6 +179,7 @@ impl Optimizer for Haga {
                 inner: &mut problem.f,
                 circular: &p.circular,
                 buf: Vec::with_capacity(n),
+                buf2: Vec::with_capacity(n),
             },
             budget: problem.budget,
             evaluations: problem.evaluations,
@@ -301,19 +317,27 @@ mod tests {
     }
 
     /// The shifted sphere, stopping "early" the way the fitness does: above the limit it
-    /// returns a value between the limit and the exact cost, and counts how often.
+    /// returns a value between the limit and the exact cost, and counts how often. With
+    /// `paired` it also claims to score pairs at once (one after the other, in fact), and
+    /// counts the pairs and the single evaluations.
     struct EarlySphere {
         inner: super::super::tests::Sphere,
         stopped: usize,
+        paired: bool,
+        pairs: usize,
+        singles: usize,
     }
-    impl CostFunction for EarlySphere {
-        fn dim(&self) -> usize {
-            self.inner.dim()
+    impl EarlySphere {
+        fn new(n: usize, paired: bool) -> Self {
+            Self {
+                inner: sphere(n),
+                stopped: 0,
+                paired,
+                pairs: 0,
+                singles: 0,
+            }
         }
-        fn cost(&mut self, g: &[f64]) -> f64 {
-            self.inner.cost(g)
-        }
-        fn cost_within(&mut self, g: &[f64], limit: f64) -> f64 {
+        fn score(&mut self, g: &[f64], limit: f64) -> f64 {
             let c = self.inner.cost(g);
             if c > limit {
                 self.stopped += 1;
@@ -323,37 +347,73 @@ mod tests {
             }
         }
     }
+    impl CostFunction for EarlySphere {
+        fn dim(&self) -> usize {
+            self.inner.dim()
+        }
+        fn cost(&mut self, g: &[f64]) -> f64 {
+            self.singles += 1;
+            self.inner.cost(g)
+        }
+        fn cost_within(&mut self, g: &[f64], limit: f64) -> f64 {
+            self.singles += 1;
+            self.score(g, limit)
+        }
+        fn pairs(&self) -> bool {
+            self.paired
+        }
+        fn cost_pair_within(&mut self, a: &[f64], la: f64, b: &[f64], lb: f64) -> (f64, f64) {
+            self.pairs += 1;
+            (self.score(a, la), self.score(b, lb))
+        }
+    }
 
-    /// Runs `opt` on the `n`-gene sphere with exact costs and with early stopping, from the
-    /// same seed: both results and how often the second stopped early.
-    fn both_ways<O: Optimizer>(
-        opt: &mut O,
-        n: usize,
-        budget: usize,
-        seed: u64,
-    ) -> (OptimResult, OptimResult, usize) {
-        let mut exact = Problem::new(sphere(n), budget);
-        let mut early = Problem::new(
-            EarlySphere {
-                inner: sphere(n),
+    /// What one run of an optimizer on the sphere gave.
+    struct Run {
+        result: OptimResult,
+        stopped: usize,
+        pairs: usize,
+        /// Second offspring scored in a pair and then dropped.
+        dropped: usize,
+    }
+
+    /// Runs `opt` on the `n`-gene sphere with exact costs, with early stopping, and with
+    /// early stopping and pairs, from the same seed.
+    fn three_ways<O: Optimizer>(opt: &mut O, n: usize, budget: usize, seed: u64) -> [Run; 3] {
+        let exact = {
+            let mut p = Problem::new(sphere(n), budget);
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+            let result = opt
+                .minimize(&mut p, &mut rng, &mut super::super::NoObserver)
+                .unwrap();
+            Run {
+                result,
                 stopped: 0,
-            },
-            budget,
-        );
-        let mut r1 = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
-        let mut r2 = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
-        let a = opt
-            .minimize(&mut exact, &mut r1, &mut super::super::NoObserver)
-            .unwrap();
-        let b = opt
-            .minimize(&mut early, &mut r2, &mut super::super::NoObserver)
-            .unwrap();
-        (a, b, early.function().stopped)
+                pairs: 0,
+                dropped: 0,
+            }
+        };
+        let mut early = |paired| {
+            let mut p = Problem::new(EarlySphere::new(n, paired), budget);
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+            let result = opt
+                .minimize(&mut p, &mut rng, &mut super::super::NoObserver)
+                .unwrap();
+            let f = p.function();
+            Run {
+                dropped: f.singles + 2 * f.pairs - result.evaluations,
+                result,
+                stopped: f.stopped,
+                pairs: f.pairs,
+            }
+        };
+        let early_single = early(false);
+        [exact, early_single, early(true)]
     }
 
     #[test]
-    fn stopping_early_changes_nothing() {
-        use crate::optim::{Acceptance, Aga, AgaParams};
+    fn stopping_early_and_scoring_pairs_change_nothing() {
+        use crate::optim::{Acceptance, Aga, AgaParams, Mutation};
         let elitist = HagaParams::default();
         let annealed = HagaParams {
             aga: AgaParams {
@@ -362,18 +422,35 @@ mod tests {
             },
             ..HagaParams::default()
         };
-        for (k, params) in [elitist, annealed].into_iter().enumerate() {
+        let gaussian = HagaParams {
+            aga: AgaParams {
+                mutation: Mutation::Gaussian(0.1),
+                all_operators_per_step: true,
+                ..AgaParams::default()
+            },
+            ..HagaParams::default()
+        };
+        for (k, params) in [elitist, annealed, gaussian].into_iter().enumerate() {
             let mut aga = Aga { params: params.aga };
-            let (a, b, stopped) = both_ways(&mut Haga { params }, 8, 3000, 9);
-            assert_eq!(a, b);
-            // Elitist offspring stop early often; annealed ones never may.
-            if k == 0 {
-                assert!(stopped > 1000, "stopped {stopped}");
+            let [exact, early, paired] = three_ways(&mut Haga { params }, 8, 3000, 9);
+            assert_eq!(exact.result, early.result);
+            assert_eq!(exact.result, paired.result);
+            assert_eq!(early.pairs, 0);
+            if k == 1 {
+                // Annealed offspring never stop early, and are never scored in pairs.
+                assert_eq!(early.stopped, 0);
+                assert_eq!(paired.pairs, 0);
             } else {
-                assert_eq!(stopped, 0);
+                // Elitist offspring stop early often, and are scored in pairs, some of
+                // which drop their second offspring.
+                assert!(early.stopped > 1000, "stopped {}", early.stopped);
+                assert!(paired.pairs > 1000, "pairs {}", paired.pairs);
+                assert!(paired.dropped > 10, "dropped {}", paired.dropped);
             }
-            let (a, b, _) = both_ways(&mut aga, 6, 1500, 3);
-            assert_eq!(a, b);
+            let [exact, early, paired] = three_ways(&mut aga, 6, 1500, 3);
+            assert_eq!(exact.result, early.result);
+            assert_eq!(exact.result, paired.result);
+            assert_eq!(paired.pairs > 0, k != 1);
         }
     }
 

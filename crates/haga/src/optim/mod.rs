@@ -41,6 +41,20 @@ pub trait CostFunction {
         let _ = limit;
         self.cost(genes)
     }
+
+    /// Whether [`CostFunction::cost_pair_within`] scores its two points at once (on two
+    /// threads); optimizers then score two offspring together where that gives the same run
+    /// (AGA's and HAGA's chains, see [`Aga`]). Default: no.
+    fn pairs(&self) -> bool {
+        false
+    }
+
+    /// [`CostFunction::cost_within`] of `a` (limit `limit_a`) and of `b` (limit `limit_b`);
+    /// the default scores them one after the other.
+    fn cost_pair_within(&mut self, a: &[f64], limit_a: f64, b: &[f64], limit_b: f64) -> (f64, f64) {
+        let ca = self.cost_within(a, limit_a);
+        (ca, self.cost_within(b, limit_b))
+    }
 }
 
 /// Errors of the optimizers.
@@ -111,11 +125,45 @@ impl<F: CostFunction> Problem<F> {
         }
         self.evaluations += 1;
         let c = self.f.cost_within(genes, limit.max(self.best_cost()));
+        Some(self.record(c, genes))
+    }
+
+    /// Two evaluations scored together ([`CostFunction::cost_pair_within`]), for an
+    /// optimizer that speculates on the second: `a` counts as [`Problem::cost_within`] would;
+    /// `b` counts, and is returned, only if `keep_b` says so given `a`'s cost. Otherwise it
+    /// is as if `b` had never been scored. Both are scored with the best cost from before
+    /// `a` in their limits. `None` unless two evaluations are left.
+    pub fn cost_pair_within(
+        &mut self,
+        a: &[f64],
+        limit_a: f64,
+        b: &[f64],
+        limit_b: f64,
+        keep_b: impl FnOnce(f64) -> bool,
+    ) -> Option<(f64, Option<f64>)> {
+        if self.remaining() < 2 {
+            return None;
+        }
+        let best = self.best_cost();
+        let (ca, cb) = self
+            .f
+            .cost_pair_within(a, limit_a.max(best), b, limit_b.max(best));
+        self.evaluations += 1;
+        let ca = self.record(ca, a);
+        if !keep_b(ca) {
+            return Some((ca, None));
+        }
+        self.evaluations += 1;
+        Some((ca, Some(self.record(cb, b))))
+    }
+
+    /// Records an evaluated point (non-finite costs count as +∞) and returns its cost.
+    fn record(&mut self, c: f64, genes: &[f64]) -> f64 {
         let c = if c.is_finite() { c } else { f64::INFINITY };
         if self.best.as_ref().is_none_or(|(b, _)| c < *b) {
             self.best = Some((c, genes.to_vec()));
         }
-        Some(c)
+        c
     }
 
     /// The best cost seen (+∞ before the first evaluation).

@@ -15,6 +15,8 @@ use crate::fitness::{Fitness, FitnessBuffers};
 use crate::kinematics::{heading_angles, heading_rotation, root_angles};
 use crate::optim::CostFunction;
 use crate::subspace::MotionSubspace;
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::{Mutex, PoisonError};
 
 /// The bounds of the pose search space.
 #[derive(Debug, Clone, PartialEq)]
@@ -113,20 +115,44 @@ pub struct PoseCost<'f, 'a> {
     pub fitness: &'f Fitness<'a>,
     /// The space.
     pub space: PoseSpace,
+    scratch: Scratch,
+    /// The thread that scores the second point of a pair, if any.
+    helper: Option<&'f PairHelper>,
+}
+
+/// Working memory of one evaluation.
+#[derive(Debug, Default)]
+struct Scratch {
     buffers: FitnessBuffers,
     xs: Vec<f64>,
+}
+
+/// The cost of `genes` in `space` (see [`CostFunction::cost_within`]).
+fn score(fitness: &Fitness, space: &PoseSpace, genes: &[f64], limit: f64, s: &mut Scratch) -> f64 {
+    s.xs.resize(space.xs_lo.len(), 0.0);
+    let g = space.decode(genes, &mut s.xs);
+    fitness
+        .cost_subspace_within(g, &s.xs, limit, &mut s.buffers)
+        .unwrap_or(f64::INFINITY)
 }
 
 impl<'f, 'a> PoseCost<'f, 'a> {
     /// Wraps a fitness.
     pub fn new(fitness: &'f Fitness<'a>, space: PoseSpace) -> Self {
-        let m = space.xs_lo.len();
         Self {
             fitness,
             space,
-            buffers: FitnessBuffers::default(),
-            xs: vec![0.0; m],
+            scratch: Scratch::default(),
+            helper: None,
         }
+    }
+
+    /// Scores the second point of each pair on `helper`'s thread, so that AGA's and HAGA's
+    /// chains score two offspring at once ([`CostFunction::pairs`]). The costs, and so the
+    /// optimizers' results, are the same as without it.
+    pub fn with_helper(mut self, helper: &'f PairHelper) -> Self {
+        self.helper = Some(helper);
+        self
     }
 }
 
@@ -140,16 +166,173 @@ impl CostFunction for PoseCost<'_, '_> {
     }
 
     fn cost_within(&mut self, genes: &[f64], limit: f64) -> f64 {
-        let g = self.space.decode(genes, &mut self.xs);
-        self.fitness
-            .cost_subspace_within(g, &self.xs, limit, &mut self.buffers)
-            .unwrap_or(f64::INFINITY)
+        score(self.fitness, &self.space, genes, limit, &mut self.scratch)
     }
+
+    fn pairs(&self) -> bool {
+        self.helper.is_some()
+    }
+
+    fn cost_pair_within(&mut self, a: &[f64], limit_a: f64, b: &[f64], limit_b: f64) -> (f64, f64) {
+        let Some(helper) = self.helper.filter(|h| h.post(b, limit_b)) else {
+            let ca = self.cost_within(a, limit_a);
+            return (ca, self.cost_within(b, limit_b));
+        };
+        let ca = self.cost_within(a, limit_a);
+        let cb = helper
+            .collect()
+            .unwrap_or_else(|| self.cost_within(b, limit_b));
+        (ca, cb)
+    }
+}
+
+/// A second thread for [`PoseCost::with_helper`], made by [`with_pair_helper`].
+///
+/// It spins between requests instead of sleeping: on this project's 2-core virtual
+/// machine, waking a sleeping thread (as a thread pool does) took about as long as an
+/// evaluation, and scoring pairs through `rayon::join` was no faster than one after the
+/// other (session 21). The spinning costs a core for as long as the helper lives, so it
+/// lives for one optimisation.
+#[derive(Debug)]
+pub struct PairHelper {
+    state: AtomicU8,
+    slot: Mutex<Slot>,
+}
+
+#[derive(Debug, Default)]
+struct Slot {
+    genes: Vec<f64>,
+    limit: f64,
+    cost: f64,
+}
+
+const IDLE: u8 = 0;
+const REQUEST: u8 = 1;
+const DONE: u8 = 2;
+const QUIT: u8 = 3;
+const GONE: u8 = 4;
+
+impl PairHelper {
+    fn slot(&self) -> std::sync::MutexGuard<'_, Slot> {
+        self.slot.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// Hands `genes` to the helper; false if it is gone.
+    fn post(&self, genes: &[f64], limit: f64) -> bool {
+        {
+            let mut slot = self.slot();
+            slot.genes.clear();
+            slot.genes.extend_from_slice(genes);
+            slot.limit = limit;
+        }
+        self.state
+            .compare_exchange(IDLE, REQUEST, Ordering::AcqRel, Ordering::Acquire)
+            .is_ok()
+    }
+
+    /// Waits for the posted cost; `None` if the helper is gone.
+    fn collect(&self) -> Option<f64> {
+        loop {
+            match self.state.load(Ordering::Acquire) {
+                DONE => break,
+                GONE => return None,
+                _ => std::hint::spin_loop(),
+            }
+        }
+        let cost = self.slot().cost;
+        self.state.store(IDLE, Ordering::Release);
+        Some(cost)
+    }
+
+    /// The helper thread's loop.
+    fn serve(&self, fitness: &Fitness, space: &PoseSpace) {
+        /// Marks the helper gone however the loop ends, so that no caller waits for it.
+        struct Gone<'h>(&'h AtomicU8);
+        impl Drop for Gone<'_> {
+            fn drop(&mut self) {
+                self.0.store(GONE, Ordering::Release);
+            }
+        }
+        let _gone = Gone(&self.state);
+        let mut scratch = Scratch::default();
+        loop {
+            match self.state.load(Ordering::Acquire) {
+                REQUEST => {
+                    let mut slot = self.slot();
+                    let Slot { genes, limit, cost } = &mut *slot;
+                    *cost = score(fitness, space, genes, *limit, &mut scratch);
+                    drop(slot);
+                    self.state.store(DONE, Ordering::Release);
+                }
+                QUIT | GONE => return,
+                _ => std::hint::spin_loop(),
+            }
+        }
+    }
+}
+
+/// Runs `f` with a [`PairHelper`] thread scoring poses of `fitness` in `space`; the thread
+/// ends when `f` returns.
+pub fn with_pair_helper<T>(
+    fitness: &Fitness,
+    space: &PoseSpace,
+    f: impl FnOnce(&PairHelper) -> T,
+) -> T {
+    let helper = PairHelper {
+        state: AtomicU8::new(IDLE),
+        slot: Mutex::new(Slot::default()),
+    };
+    std::thread::scope(|s| {
+        let h = &helper;
+        s.spawn(move || h.serve(fitness, space));
+        let out = f(h);
+        // The caller has collected every request, so the helper is idle (or gone).
+        h.state.store(QUIT, Ordering::Release);
+        out
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_pair_helper_scores_what_a_single_evaluation_scores() {
+        use crate::fitness::FitnessParams;
+        use crate::optim::{Haga, NoObserver, Optimizer, Problem};
+        use crate::render::silhouette::{SilhouetteRenderer, ViewParams, sequence_camera};
+        use crate::shape::{Observation, ObserveParams};
+        use rand::SeedableRng;
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+        let (s, m, sub) = crate::test_support::walking_07_01(&mut rng);
+        let (cam, _) = sequence_camera(&s, &m.frames, &ViewParams::default()).unwrap();
+        let pose = crate::render::silhouette::staged_pose(&m.frames[20], true);
+        let mask = SilhouetteRenderer::new(&s).render(&pose, &cam).unwrap();
+        let obs = Observation::from_mask(&mask, &ObserveParams::default()).unwrap();
+        let fitness = Fitness::new(&sub, &obs, FitnessParams::default());
+        let space = PoseSpace::new(&sub);
+        let (a, b) = (vec![0.3; space.dim()], vec![0.6; space.dim()]);
+        let mut single = PoseCost::new(&fitness, space.clone());
+        let (ca, cb) = (single.cost(&a), single.cost(&b));
+        assert!(ca.is_finite() && cb.is_finite() && ca != cb);
+        let haga = |cost: PoseCost| {
+            let mut p = Problem::new(cost, 400);
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2);
+            Haga::default()
+                .minimize(&mut p, &mut rng, &mut NoObserver)
+                .unwrap()
+        };
+        let alone = haga(PoseCost::new(&fitness, space.clone()));
+        with_pair_helper(&fitness, &space, |helper| {
+            let mut paired = PoseCost::new(&fitness, space.clone()).with_helper(helper);
+            assert!(paired.pairs() && !single.pairs());
+            // Exact below the limits; above one, a value above it.
+            assert_eq!(paired.cost_pair_within(&a, ca, &b, cb), (ca, cb));
+            let (la, lb) = paired.cost_pair_within(&a, 0.5 * ca, &b, f64::INFINITY);
+            assert!(la > 0.5 * ca && lb == cb);
+            assert_eq!(haga(paired), alone);
+        });
+    }
 
     #[test]
     fn encode_decode_round_trip() {
