@@ -11,6 +11,10 @@
 //! model's, every 4th frame) is taken off, with δ added back, where δ moves only the visible
 //! DOFs (what `--adapt-dofs visible` may move) or every DOF.
 //!
+//! Beside the floor (the L2 projection, Eq. 1) it prints an L1 floor: per frame the subspace
+//! pose of least mean absolute difference from the truth, the measure of Eq. (9), below
+//! which no tracker confined to the subspace can get.
+//!
 //! Each is left–right resolved like `mu_seq_lr_deg` (the lower of the estimate and its
 //! mirror over the whole sequence). Errors are in degrees over all 56 joint DOFs.
 //!
@@ -59,6 +63,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 ..t.clone()
             })
             .collect();
+        // The floor by the error measure itself: per frame the subspace pose of least mean
+        // absolute difference from the truth (an L1 fit, by iteratively reweighted least
+        // squares from the L2 projection), against the projection's. No tracker confined to
+        // the subspace gets below it on any frame.
+        let l1: Vec<Pose> = truth
+            .iter()
+            .map(|t| Pose {
+                joints: sub.reconstruct(&l1_coords(&sub, &t.joints)),
+                ..t.clone()
+            })
+            .collect();
+        let raw = |est: &[Pose]| evaluate(&skel, &truth, est).map(|r| r.mu_seq_deg);
+        println!(
+            "{amc}: floor raw {:.2} (L2 projection), {:.2} (L1 fit); left–right resolved {:.2} / {:.2}",
+            raw(&floor)?,
+            raw(&l1)?,
+            lr(&floor)?,
+            lr(&l1)?
+        );
         let mean_h = hid(&sub.mean, &hidden);
         let est_mean: Vec<Pose> = truth.iter().map(|t| with_hidden(t, &mean_h)).collect();
         let est_floor: Vec<Pose> = truth
@@ -108,6 +131,39 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("(truth mean / model mean)");
     }
     Ok(())
+}
+
+/// The coordinates `x` minimising `Σ |c + U x − t|` over the DOFs (iteratively reweighted
+/// least squares, started at the L2 projection; the problem is convex).
+fn l1_coords(sub: &MotionSubspace, t: &[f64]) -> Vec<f64> {
+    let m = sub.dim();
+    let mut x = sub.project(t);
+    for _ in 0..200 {
+        let r = sub.reconstruct(&x);
+        // Weighted normal equations (Uᵀ W U) x = Uᵀ W (t − c), W = 1 / max(|residual|, ε).
+        let w: Vec<f64> = r
+            .iter()
+            .zip(t)
+            .map(|(a, b)| 1.0 / (a - b).abs().max(1e-6))
+            .collect();
+        let mut a = nalgebra::DMatrix::<f64>::zeros(m, m);
+        let mut rhs = nalgebra::DVector::<f64>::zeros(m);
+        for i in 0..m {
+            for j in 0..m {
+                a[(i, j)] = (0..t.len())
+                    .map(|k| sub.basis[i][k] * w[k] * sub.basis[j][k])
+                    .sum();
+            }
+            rhs[i] = (0..t.len())
+                .map(|k| sub.basis[i][k] * w[k] * (t[k] - sub.mean[k]))
+                .sum();
+        }
+        let Some(next) = a.lu().solve(&rhs) else {
+            break;
+        };
+        x = next.iter().copied().collect();
+    }
+    x
 }
 
 fn hid(v: &[f64], hidden: &[usize]) -> Vec<f64> {
