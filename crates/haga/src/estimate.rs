@@ -143,9 +143,12 @@ pub struct EstimateParams {
     pub haga: HagaSettings,
     /// Independent runs sharing the budget; the lowest cost wins (1: a single run).
     pub restarts: usize,
-    /// Let AGA's and HAGA's chains score two offspring at once on two threads when the
-    /// thread pool has more threads than there are restarts (see [`PoseCost::with_helper`]);
-    /// the result is the same either way, only the time changes. Default on.
+    /// Let a single AGA or HAGA run score two offspring at once, the second on a helper
+    /// thread that spins while it waits (see [`PoseCost::with_helper`]), when the thread
+    /// pool has more threads than there are restarts. The result is the same either way,
+    /// only the time changes. Default off: turn it on only where nothing else runs beside
+    /// the estimate (`haga estimate` does), since a spinning helper takes a core from any
+    /// other work.
     pub paired: bool,
 }
 
@@ -161,7 +164,7 @@ impl Default for EstimateParams {
             aga: AgaParams::default(),
             haga: HagaSettings::default(),
             restarts: 1,
-            paired: true,
+            paired: false,
         }
     }
 }

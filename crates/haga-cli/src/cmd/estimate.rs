@@ -86,6 +86,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         budget: args.budget,
         restarts: args.restarts,
         haga: args.haga.settings(),
+        paired: true,
         ..EstimateParams::default()
     };
     args.body.apply(&mut params.fitness)?;

@@ -316,6 +316,7 @@ fn run_static(ctx: &Context, a: StaticArgs) -> Result<Outcome> {
                 roll_deg: a.tilt,
                 fitness,
                 haga: a.haga.settings(),
+                paired: a.paired,
                 ..EstimateParams::default()
             };
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(frame_seed(seed, i));
