@@ -272,7 +272,8 @@ impl PairHelper {
 }
 
 /// Runs `f` with a [`PairHelper`] thread scoring poses of `fitness` in `space`; the thread
-/// ends when `f` returns.
+/// ends when `f` returns. If the thread cannot be started, pairs are scored on the caller's
+/// thread.
 pub fn with_pair_helper<T>(
     fitness: &Fitness,
     space: &PoseSpace,
@@ -284,7 +285,13 @@ pub fn with_pair_helper<T>(
     };
     std::thread::scope(|s| {
         let h = &helper;
-        s.spawn(move || h.serve(fitness, space));
+        let spawned = std::thread::Builder::new()
+            .name("haga-pairs".into())
+            .spawn_scoped(s, move || h.serve(fitness, space));
+        if spawned.is_err() {
+            // No second thread: every pair is scored here, one point after the other.
+            h.state.store(GONE, Ordering::Release);
+        }
         let out = f(h);
         // The caller has collected every request, so the helper is idle (or gone).
         h.state.store(QUIT, Ordering::Release);
@@ -332,6 +339,13 @@ mod tests {
             assert!(la > 0.5 * ca && lb == cb);
             assert_eq!(haga(paired), alone);
         });
+        // A helper that is gone (its thread never started): pairs are scored here.
+        let gone = PairHelper {
+            state: AtomicU8::new(GONE),
+            slot: Mutex::new(Slot::default()),
+        };
+        let mut fallback = PoseCost::new(&fitness, space.clone()).with_helper(&gone);
+        assert_eq!(fallback.cost_pair_within(&a, ca, &b, cb), (ca, cb));
     }
 
     #[test]
