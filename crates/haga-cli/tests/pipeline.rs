@@ -102,7 +102,22 @@ fn estimate_track_and_eval_work_end_to_end() {
             std::fs::read(d.join(format!("haga_t{threads}.amc"))).unwrap(),
             std::fs::read(d.join("haga.amc")).unwrap()
         );
+        // Restarts run side by side: the same estimate on one thread or two.
+        haga()
+            .arg("estimate")
+            .arg(d.join("frames/frame_00001.png"))
+            .arg("--model")
+            .arg(d.join("walk.json"))
+            .arg("--out")
+            .arg(d.join(format!("haga_r{threads}.amc")))
+            .args(["--budget", "300", "--restarts", "2", "--threads", threads])
+            .assert()
+            .success();
     }
+    assert_eq!(
+        std::fs::read(d.join("haga_r1.amc")).unwrap(),
+        std::fs::read(d.join("haga_r2.amc")).unwrap()
+    );
     // Tracking with one and two threads gives the same motion.
     for (threads, out) in [("1", "t1"), ("2", "t2")] {
         track(d, "frames", out, &["--threads", threads, "--seed", "3"])

@@ -3,7 +3,7 @@
 use super::{Context, write_output};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result};
-use haga::estimate::{EstimateParams, OptimizerKind, estimate_observed};
+use haga::estimate::{EstimateParams, OptimizerKind, estimate, estimate_observed};
 use haga::mocap::Motion;
 use haga::optim::Trace;
 use haga::render::overlay::pose_overlay;
@@ -34,14 +34,16 @@ pub struct Args {
     /// Evaluations of the fitness.
     #[arg(long, default_value_t = 1500)]
     budget: usize,
-    /// Independent runs sharing the budget (the best one wins).
+    /// Independent runs sharing the budget (the best one wins), side by side on the threads
+    /// (the JSON's `rounds` is then null).
     #[arg(long, default_value_t = 1)]
     restarts: usize,
     /// Seed of the search.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Worker threads (default: all cores). With two or more, HAGA and AGA score their
-    /// offspring two at a time; the result does not depend on it.
+    /// Worker threads (default: all cores). Restarts run side by side on them; a single
+    /// HAGA or AGA run with two or more scores its offspring two at a time. The result does
+    /// not depend on it.
     #[arg(long)]
     threads: Option<usize>,
     #[command(flatten)]
@@ -96,11 +98,15 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let threads = args
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    // One run reports its rounds; several run side by side (the same result either way).
     let e = super::track::with_threads(Some(threads), || {
-        Ok(estimate_observed(
-            &model, &obs, &params, &mut rng, &mut trace,
-        )?)
+        Ok(if params.restarts > 1 {
+            estimate(&model, &obs, &params, &mut rng)?
+        } else {
+            estimate_observed(&model, &obs, &params, &mut rng, &mut trace)?
+        })
     })?;
+    let rounds = (params.restarts <= 1).then_some(trace.rounds.len());
     let ms = t.elapsed().as_secs_f64() * 1e3;
     let pose = e.pose();
     let motion = Motion {
@@ -130,7 +136,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             "root_rotation_deg": e.global,
             "heading_deg": {"yaw": e.heading[0], "pitch": e.heading[1], "roll": e.heading[2]},
             "subspace_coordinates": e.coords,
-            "rounds": trace.rounds.len(),
+            "rounds": rounds,
             "haga_archive": params.haga.archive,
             "haga_first_round": args.haga.haga_first_round,
             "seed": args.seed,
