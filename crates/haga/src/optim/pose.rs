@@ -192,7 +192,10 @@ impl CostFunction for PoseCost<'_, '_> {
 /// machine, waking a sleeping thread (as a thread pool does) took about as long as an
 /// evaluation, and scoring pairs through `rayon::join` was no faster than one after the
 /// other (session 21). The spinning costs a core for as long as the helper lives, so it
-/// lives for one optimisation.
+/// lives for one optimisation. A request the helper has not started when the caller has
+/// scored its own point is taken back and scored by the caller: when the host gives the
+/// second core to someone else (this machine's steal time reached 23–61 % in one hour of
+/// session 21), pairs cost no more than single evaluations.
 #[derive(Debug)]
 pub struct PairHelper {
     state: AtomicU8,
@@ -211,6 +214,7 @@ const REQUEST: u8 = 1;
 const DONE: u8 = 2;
 const QUIT: u8 = 3;
 const GONE: u8 = 4;
+const TAKEN: u8 = 5;
 
 impl PairHelper {
     fn slot(&self) -> std::sync::MutexGuard<'_, Slot> {
@@ -230,8 +234,17 @@ impl PairHelper {
             .is_ok()
     }
 
-    /// Waits for the posted cost; `None` if the helper is gone.
+    /// Waits for the posted cost, which the caller scores itself when this returns
+    /// `None` if the helper is gone, or had not started on the request yet (it is then
+    /// taken back, so that a helper whose core is busy elsewhere costs no wait).
     fn collect(&self) -> Option<f64> {
+        if self
+            .state
+            .compare_exchange(REQUEST, IDLE, Ordering::AcqRel, Ordering::Acquire)
+            .is_ok()
+        {
+            return None;
+        }
         loop {
             match self.state.load(Ordering::Acquire) {
                 DONE => break,
@@ -258,6 +271,13 @@ impl PairHelper {
         loop {
             match self.state.load(Ordering::Acquire) {
                 REQUEST => {
+                    if self
+                        .state
+                        .compare_exchange(REQUEST, TAKEN, Ordering::AcqRel, Ordering::Acquire)
+                        .is_err()
+                    {
+                        continue; // taken back by the caller
+                    }
                     let mut slot = self.slot();
                     let Slot { genes, limit, cost } = &mut *slot;
                     *cost = score(fitness, space, genes, *limit, &mut scratch);
