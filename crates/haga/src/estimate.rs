@@ -89,7 +89,7 @@ impl std::str::FromStr for OptimizerKind {
     }
 }
 
-/// The two settings of HAGA that the paper leaves open (see [`crate::optim::haga`]):
+/// The two settings of HAGA that the paper leaves open (see [`crate::optim::Haga`]):
 /// how many best chromosomes cut the next round's domain (`N` of Eq. 7), and whether the
 /// first round searches the global rotation from every k-means centre or from one chosen
 /// at random (§4.3.1).

@@ -23,6 +23,8 @@
 //!   it can replace its parent or enter the archive of best chromosomes, so it is scored
 //!   with that limit ([`Problem::cost_within`]); the fitness then stops its Eq. (3) sum once
 //!   the limit is passed. The run is identical to one with exact costs (a test checks it).
+//! * **Two offspring at once**: with a cost function that scores pairs in parallel, a step
+//!   and the next are scored together, again without changing the run ([`anneal_run`]).
 
 use super::{CostFunction, Observer, OptimError, OptimResult, Optimizer, Problem, result_of};
 use rand::{Rng, RngExt};

@@ -4,7 +4,10 @@
 //!
 //! A cost function may stop early ([`CostFunction::cost_within`]): asked whether a point
 //! beats a limit, it returns the exact cost at or below it and any larger value above it.
-//! [`Problem::cost_within`] never lets this touch the best point it records.
+//! [`Problem::cost_within`] never lets this touch the best point it records. It may also
+//! score two points at once ([`CostFunction::pairs`]); AGA's and HAGA's chains then score a
+//! step and the next together where that leaves the run unchanged
+//! ([`Problem::cost_pair_within`] counts the second only if the optimizer keeps it).
 //!
 //! Search space convention (Eq. 6): every optimizer works on genes in the unit cube
 //! `(0, 1)^n`; the cost function maps genes linearly into its own domain. HAGA shrinks the

@@ -51,9 +51,9 @@ pub struct OutlineParams {
     /// about 5 m for an adult.
     pub distance: f64,
     /// Factors on the radius table per body part, in the order of
-    /// [`BODY_PARTS`](super::body::BODY_PARTS); 1 keeps the table's radius. A value that is
+    /// [`BODY_PARTS`]; 1 keeps the table's radius. A value that is
     /// not a positive number counts as 1 here, and `EstimateParams::check` refuses it. Default
-    /// [`CALIBRATED_SCALE`](super::body::CALIBRATED_SCALE).
+    /// [`CALIBRATED_SCALE`].
     pub part_scale: [f64; BODY_PARTS.len()],
 }
 
