@@ -350,6 +350,19 @@ fn bench_outline_prints_figures() {
 }
 
 #[test]
+fn bench_estimate_prints_figures_and_checks_that_pairs_change_nothing() {
+    haga()
+        .args([
+            "bench", "estimate", "--every", "120", "--budget", "200", "--runs", "1",
+        ])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("one thread"))
+        .stdout(predicate::str::contains("ms per image"))
+        .stdout(predicate::str::is_match("both gave the same estimates +yes").unwrap());
+}
+
+#[test]
 fn bench_track_prints_figures_and_checks_determinism() {
     haga()
         .args([

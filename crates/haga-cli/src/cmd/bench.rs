@@ -59,6 +59,40 @@ enum What {
     /// independent renderer at 30 Hz (noise 1), as `haga demo` does; the figures of the
     /// fastest of `--runs` runs, with the HAGA initialisation and the tracked frames apart.
     Track(TrackArgs),
+    /// Single-image speed (target: ≤ 100 ms per image with HAGA): HAGA estimates silhouettes
+    /// of a walk rendered by the independent renderer (every 16th frame, noise 1), on one
+    /// thread and with its offspring scored in pairs on two (`haga estimate`'s default);
+    /// the milliseconds per image of the fastest of `--runs` runs of each, interleaved.
+    Estimate(EstimateArgs),
+}
+
+/// Arguments of `haga bench estimate`.
+#[derive(Debug, clap::Args)]
+struct EstimateArgs {
+    /// Skeleton of both motions (ASF).
+    #[arg(long, default_value = "07.asf")]
+    asf: PathBuf,
+    /// Training motion (AMC).
+    #[arg(long, default_value = "07_01.amc")]
+    train: PathBuf,
+    /// Test motion (AMC), rendered every `--every` frames.
+    #[arg(long, default_value = "07_02.amc")]
+    test: PathBuf,
+    /// Use every N-th frame of the test motion.
+    #[arg(long, default_value_t = 16)]
+    every: usize,
+    /// Camera azimuth relative to the subject's heading (90 = side view).
+    #[arg(long, default_value_t = 90.0)]
+    view: f64,
+    /// Evaluations per image.
+    #[arg(long, default_value_t = 1500)]
+    budget: usize,
+    /// Runs of each mode; the fastest is reported.
+    #[arg(long, default_value_t = 3)]
+    runs: usize,
+    /// Seed of the model, the noise and the searches.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
 }
 
 /// Arguments of `haga bench track`.
@@ -135,6 +169,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             pairs.max(1),
         ),
         What::Track(a) => track(ctx, &a),
+        What::Estimate(a) => estimate(ctx, &a),
         What::Outline {
             asf,
             amc,
@@ -492,6 +527,107 @@ fn track(ctx: &Context, a: &TrackArgs) -> Result<Outcome> {
         &mut out,
         "target ≥ 30 frames per second (whole)",
         (if fps >= 30.0 { "met" } else { "NOT met" }).into(),
+    );
+    super::print_stdout(&out)?;
+    Ok(if identical {
+        Outcome::Ok
+    } else {
+        Outcome::CheckFailed
+    })
+}
+
+fn estimate(ctx: &Context, a: &EstimateArgs) -> Result<Outcome> {
+    use anyhow::bail;
+    use haga::estimate::{EstimateParams, estimate};
+    use haga::synthetic::{SequenceParams, render_sequence};
+    use rand::SeedableRng;
+    if a.every == 0 || a.budget == 0 {
+        bail!("--every and --budget must be at least 1");
+    }
+    let motions = super::demo::DemoMotions {
+        train_asf: a.asf.clone(),
+        train_amc: a.train.clone(),
+        test_asf: a.asf.clone(),
+        test_amc: a.test.clone(),
+    }
+    .load(ctx)?;
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(a.seed);
+    let model = motions.learn(&mut rng)?;
+    let seq = render_sequence(
+        &motions.test_skel,
+        &motions.test,
+        &SequenceParams {
+            every: a.every,
+            seed: a.seed,
+            view: ViewParams {
+                yaw_deg: a.view,
+                ..ViewParams::default()
+            },
+            ..SequenceParams::default()
+        },
+    )?;
+    let obs = super::observe_masks(&seq.masks, "")?;
+    // One pass over the images in a pool of `threads`: (mean ms per image, costs).
+    let pass = |threads: usize| -> Result<(f64, Vec<u64>)> {
+        let params = EstimateParams {
+            budget: a.budget,
+            paired: true,
+            ..EstimateParams::default()
+        };
+        super::track::with_threads(Some(threads), || {
+            let mut ms = 0.0;
+            let mut costs = Vec::with_capacity(obs.len());
+            for (k, o) in obs.iter().enumerate() {
+                let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(
+                    a.seed.wrapping_mul(1_000_003).wrapping_add(k as u64),
+                );
+                let t = Instant::now();
+                let e = estimate(&model, o, &params, &mut rng)?;
+                ms += t.elapsed().as_secs_f64() * 1e3;
+                costs.push(e.cost.to_bits());
+            }
+            Ok((ms / obs.len().max(1) as f64, costs))
+        })
+    };
+    let (mut single, mut paired) = (f64::INFINITY, f64::INFINITY);
+    let mut identical = true;
+    for _ in 0..a.runs.max(1) {
+        let (ms1, c1) = pass(1)?;
+        let (ms2, c2) = pass(2)?;
+        identical &= c1 == c2;
+        single = single.min(ms1);
+        paired = paired.min(ms2);
+    }
+    let mut out = String::new();
+    outln!(
+        out,
+        "single-image estimation ({} images of {}, every {} frames, view {}°, noise 1, model from {}; HAGA, {} evaluations; fastest of {} runs)",
+        obs.len(),
+        a.test.display(),
+        a.every,
+        a.view,
+        a.train.display(),
+        a.budget,
+        a.runs.max(1)
+    );
+    let line = |out: &mut String, label: &str, value: String| {
+        outln!(out, "  {label:<40} {value}");
+    };
+    line(&mut out, "one thread", format!("{single:.1} ms per image"));
+    line(
+        &mut out,
+        "two threads, offspring in pairs",
+        format!("{paired:.1} ms per image ({:.2}×)", single / paired),
+    );
+    line(
+        &mut out,
+        "both gave the same estimates",
+        (if identical { "yes" } else { "NO" }).into(),
+    );
+    line(
+        &mut out,
+        "target ≤ 100 ms per image (two threads)",
+        (if paired <= 100.0 { "met" } else { "NOT met" }).into(),
     );
     super::print_stdout(&out)?;
     Ok(if identical {

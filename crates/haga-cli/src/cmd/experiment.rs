@@ -840,15 +840,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         let (_, motion): (PathBuf, Motion) = ctx.motion(Path::new(amc), &skel)?;
         for &yaw in &views {
             let seq = render_view(&skel, &motion, a.every, yaw, a.noise)?;
-            let obs: Vec<Observation> = seq
-                .masks
-                .iter()
-                .enumerate()
-                .map(|(k, m)| {
-                    Observation::from_mask(m, &ObserveParams::default())
-                        .with_context(|| format!("{amc} view {yaw}° frame {}", k + 1))
-                })
-                .collect::<Result<_>>()?;
+            let obs = super::observe_masks(&seq.masks, &format!("{amc} view {yaw}° "))?;
             let (floor, mean_pose) = reference_errors(model, &seq.truth);
             let mut per: Vec<[f64; 11]> = Vec::new();
             let mut adaptations: Vec<haga::track::Adaptation> = Vec::new();

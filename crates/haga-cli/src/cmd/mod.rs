@@ -167,6 +167,22 @@ macro_rules! outln {
     }};
 }
 
+/// The observations of rendered masks (default observation settings); an error names the
+/// frame, after `what` (e.g. the trial and view).
+pub fn observe_masks(
+    masks: &[image::GrayImage],
+    what: &str,
+) -> Result<Vec<haga::shape::Observation>> {
+    masks
+        .iter()
+        .enumerate()
+        .map(|(k, m)| {
+            haga::shape::Observation::from_mask(m, &haga::shape::ObserveParams::default())
+                .with_context(|| format!("{what}frame {}", k + 1))
+        })
+        .collect()
+}
+
 /// `n` and its noun, singular for one: `counted(1, "frame", "frames")` is "1 frame".
 pub fn counted(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
