@@ -627,7 +627,14 @@ fn estimate(ctx: &Context, a: &EstimateArgs) -> Result<Outcome> {
     line(
         &mut out,
         "target ≤ 100 ms per image (two threads)",
-        (if paired <= 100.0 { "met" } else { "NOT met" }).into(),
+        (if a.budget != EstimateParams::default().budget {
+            "not checked (the target is for the default --budget)"
+        } else if paired <= 100.0 {
+            "met"
+        } else {
+            "NOT met"
+        })
+        .into(),
     );
     super::print_stdout(&out)?;
     Ok(if identical {
