@@ -15,6 +15,24 @@ fn setup(dir: &Path) {
     render_walk(&dir.join("frames"), 1);
 }
 
+/// `haga estimate` of `d/frames/frame_00001.png` with the model `d/walk.json` into `d/out`.
+fn estimate(d: &Path, out: &str, extra: &[&str]) -> assert_cmd::Command {
+    estimate_image(d, "frames/frame_00001.png", out, extra)
+}
+
+/// `haga estimate` of `d/image` with the model `d/walk.json` into `d/out`.
+fn estimate_image(d: &Path, image: &str, out: &str, extra: &[&str]) -> assert_cmd::Command {
+    let mut c = haga();
+    c.arg("estimate")
+        .arg(d.join(image))
+        .arg("--model")
+        .arg(d.join("walk.json"))
+        .arg("--out")
+        .arg(d.join(out))
+        .args(extra);
+    c
+}
+
 /// `haga track` of the images in `d/frames` with the model `d/walk.json` into `d/out`.
 fn track(d: &Path, frames: &str, out: &str, extra: &[&str]) -> assert_cmd::assert::Assert {
     haga()
@@ -37,16 +55,13 @@ fn estimate_track_and_eval_work_end_to_end() {
     assert!(d.join("frames/truth_camera.amc").exists());
     // One image, every optimizer, JSON output and a one-frame AMC of 62 DOFs.
     for opt in ["haga", "cmaes", "apf", "aga", "random"] {
-        let out = haga()
-            .arg("estimate")
-            .arg(d.join("frames/frame_00001.png"))
-            .arg("--model")
-            .arg(d.join("walk.json"))
-            .arg("--out")
-            .arg(d.join(format!("{opt}.amc")))
-            .args(["--optimizer", opt, "--budget", "300", "--json"])
-            .output()
-            .unwrap();
+        let out = estimate(
+            d,
+            &format!("{opt}.amc"),
+            &["--optimizer", opt, "--budget", "300", "--json"],
+        )
+        .output()
+        .unwrap();
         assert!(
             out.status.success(),
             "{opt}: {}",
@@ -68,14 +83,7 @@ fn estimate_track_and_eval_work_end_to_end() {
     // HAGA's open settings: the paper's first round (one random centre) with N = 10 runs
     // another search than the default; N = 0 is refused and writes nothing.
     let paper_haga = |archive: &str, out: &str| {
-        haga()
-            .arg("estimate")
-            .arg(d.join("frames/frame_00001.png"))
-            .arg("--model")
-            .arg(d.join("walk.json"))
-            .arg("--out")
-            .arg(d.join(out))
-            .args(["--budget", "300", "--haga-first-round", "random"])
+        estimate(d, out, &["--budget", "300", "--haga-first-round", "random"])
             .args(["--haga-archive", archive])
             .assert()
     };
@@ -88,29 +96,17 @@ fn estimate_track_and_eval_work_end_to_end() {
     assert!(!d.join("haga_none.amc").exists());
     // One thread, or two that score HAGA's offspring in pairs: the same estimate.
     for threads in ["1", "2"] {
-        haga()
-            .arg("estimate")
-            .arg(d.join("frames/frame_00001.png"))
-            .arg("--model")
-            .arg(d.join("walk.json"))
-            .arg("--out")
-            .arg(d.join(format!("haga_t{threads}.amc")))
-            .args(["--budget", "300", "--threads", threads])
+        let single = format!("haga_t{threads}.amc");
+        estimate(d, &single, &["--budget", "300", "--threads", threads])
             .assert()
             .success();
         assert_eq!(
-            std::fs::read(d.join(format!("haga_t{threads}.amc"))).unwrap(),
+            std::fs::read(d.join(single)).unwrap(),
             std::fs::read(d.join("haga.amc")).unwrap()
         );
         // Restarts run side by side: the same estimate on one thread or two.
-        haga()
-            .arg("estimate")
-            .arg(d.join("frames/frame_00001.png"))
-            .arg("--model")
-            .arg(d.join("walk.json"))
-            .arg("--out")
-            .arg(d.join(format!("haga_r{threads}.amc")))
-            .args(["--budget", "300", "--restarts", "2", "--threads", threads])
+        let restarts = ["--budget", "300", "--restarts", "2", "--threads", threads];
+        estimate(d, &format!("haga_r{threads}.amc"), &restarts)
             .assert()
             .success();
     }
@@ -434,17 +430,7 @@ fn pipeline_commands_reject_bad_input_with_exit_code_2() {
         .code(2)
         .stderr(predicate::str::contains("no PNG or JPEG images"));
     std::fs::write(d.join("not.png"), b"hello").unwrap();
-    let estimate = |extra: &[&str]| {
-        let mut c = haga();
-        c.arg("estimate")
-            .arg(d.join("not.png"))
-            .arg("--model")
-            .arg(d.join("walk.json"))
-            .arg("--out")
-            .arg(d.join("p.amc"))
-            .args(extra);
-        c
-    };
+    let estimate = |extra: &[&str]| estimate_image(d, "not.png", "p.amc", extra);
     estimate(&[])
         .assert()
         .code(2)

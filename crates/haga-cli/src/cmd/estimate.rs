@@ -95,11 +95,8 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(args.seed);
     let mut trace = Trace::default();
     let t = std::time::Instant::now();
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     // One run reports its rounds; several run side by side (the same result either way).
-    let e = super::track::with_threads(Some(threads), || {
+    let e = super::track::with_threads(args.threads, || {
         Ok(if params.restarts > 1 {
             estimate(&model, &obs, &params, &mut rng)?
         } else {

@@ -348,23 +348,8 @@ pub(crate) fn anneal_run<F: CostFunction, R: Rng + ?Sized>(
     let (mut moves, mut moves2) = (Vec::new(), Vec::new());
     // The next step's operators are already drawn (a dropped second offspring's).
     let mut drawn = false;
-    let mut non_improving = 0;
-    let mut before = chain.best;
-    let mut in_pass = 0;
-    let mut step = 0usize;
+    let mut passes = Passes::new(chain.best);
     loop {
-        if in_pass == params.equilibrium {
-            if chain.best < before {
-                non_improving = 0;
-            } else {
-                non_improving += 1;
-            }
-            if non_improving >= params.termination {
-                return true;
-            }
-            in_pass = 0;
-            before = chain.best;
-        }
         // The offspring's exact cost matters only if it can replace the parent or enter
         // the archive; an annealed acceptance may keep a worse one, so it needs it always.
         let limit = match params.acceptance {
@@ -372,23 +357,21 @@ pub(crate) fn anneal_run<F: CostFunction, R: Rng + ?Sized>(
             Acceptance::Annealed { .. } => f64::INFINITY,
         };
         if !drawn {
-            draw_step(params, step, n, &mut moves, rng);
+            draw_step(params, passes.step, n, &mut moves, rng);
         }
         offspring(&chain.z, &moves, m, domain, &mut child, &mut full);
-        let next_is_drawn = in_pass + 1 < params.equilibrium
-            || chain.best < before
-            || non_improving + 1 < params.termination;
-        if !(paired && next_is_drawn && problem.remaining() >= 2) {
+        if !(paired && passes.next_is_drawn(params, chain.best) && problem.remaining() >= 2) {
             let Some(c) = problem.cost_within(&full, limit) else {
                 return false;
             };
             chain.settle(params, c, &child, &full, archive, rng);
             drawn = false;
-            step += 1;
-            in_pass += 1;
+            if passes.advance(params, chain.best) {
+                return true;
+            }
             continue;
         }
-        draw_step(params, step + 1, n, &mut moves2, rng);
+        draw_step(params, passes.step + 1, n, &mut moves2, rng);
         offspring(&chain.z, &moves2, m, domain, &mut child2, &mut full2);
         // The second offspring stands if the first is rejected (costs are never NaN).
         let parent_cost = chain.cost;
@@ -398,29 +381,71 @@ pub(crate) fn anneal_run<F: CostFunction, R: Rng + ?Sized>(
             return false;
         };
         chain.settle(params, c, &child, &full, archive, rng);
-        step += 1;
-        in_pass += 1;
+        let ended = passes.advance(params, chain.best);
+        debug_assert!(!ended, "the step after a paired one is always drawn");
         if let Some(c2) = c2 {
-            if in_pass == params.equilibrium {
-                // The pass ends here; `next_is_drawn` says the run goes on.
-                non_improving = if chain.best < before {
-                    0
-                } else {
-                    non_improving + 1
-                };
-                in_pass = 0;
-                before = chain.best;
-            }
             chain.settle(params, c2, &child2, &full2, archive, rng);
             drawn = false;
-            step += 1;
-            in_pass += 1;
+            if passes.advance(params, chain.best) {
+                return true;
+            }
         } else {
             // The first offspring replaced the parent: the second's draws become the next
             // step's, on the new parent.
             std::mem::swap(&mut moves, &mut moves2);
             drawn = true;
         }
+    }
+}
+
+/// Where a chain stands in the pseudocode's passes: `E_t` steps each, and the run ends
+/// after `N_t` consecutive passes that did not improve its best cost.
+struct Passes {
+    /// Steps settled so far (step `e` applies operator `e mod 5`).
+    step: usize,
+    /// Steps settled in the current pass.
+    in_pass: usize,
+    /// The chain's best cost when the current pass began.
+    before: f64,
+    /// Consecutive passes without improvement.
+    non_improving: usize,
+}
+
+impl Passes {
+    fn new(best: f64) -> Self {
+        Self {
+            step: 0,
+            in_pass: 0,
+            before: best,
+            non_improving: 0,
+        }
+    }
+
+    /// Counts a settled step (the chain's best cost is now `best`); true when it ended the
+    /// run.
+    fn advance(&mut self, params: &AgaParams, best: f64) -> bool {
+        self.step += 1;
+        self.in_pass += 1;
+        if self.in_pass < params.equilibrium {
+            return false;
+        }
+        self.non_improving = if best < self.before {
+            0
+        } else {
+            self.non_improving + 1
+        };
+        self.in_pass = 0;
+        self.before = best;
+        self.non_improving >= params.termination
+    }
+
+    /// Whether the step after the current one is drawn whatever the current one gives: it
+    /// is in the same pass, or the pass has improved already, or one more pass without
+    /// improvement would not end the run.
+    fn next_is_drawn(&self, params: &AgaParams, best: f64) -> bool {
+        self.in_pass + 1 < params.equilibrium
+            || best < self.before
+            || self.non_improving + 1 < params.termination
     }
 }
 

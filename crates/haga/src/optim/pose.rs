@@ -174,13 +174,10 @@ impl CostFunction for PoseCost<'_, '_> {
     }
 
     fn cost_pair_within(&mut self, a: &[f64], limit_a: f64, b: &[f64], limit_b: f64) -> (f64, f64) {
-        let Some(helper) = self.helper.filter(|h| h.post(b, limit_b)) else {
-            let ca = self.cost_within(a, limit_a);
-            return (ca, self.cost_within(b, limit_b));
-        };
+        let helper = self.helper.filter(|h| h.post(b, limit_b));
         let ca = self.cost_within(a, limit_a);
         let cb = helper
-            .collect()
+            .and_then(PairHelper::collect)
             .unwrap_or_else(|| self.cost_within(b, limit_b));
         (ca, cb)
     }
