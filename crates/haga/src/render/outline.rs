@@ -201,6 +201,8 @@ pub struct OutlineBuffers {
     pub evaluations: usize,
     /// Per-bone table of the erf pair along the bone (working memory).
     along: Vec<f32>,
+    /// The segments' lengths (working memory of the resampling).
+    lengths: Vec<f64>,
 }
 
 impl OutlineBuffers {
@@ -404,8 +406,13 @@ impl OutlineModel {
         // The largest fixed-point coordinate whose cell k, k + 1 is inside the table.
         let last_fix = ((m as i64) << 16) - 1;
         let along = &mut buf.along;
+        // A plain loop over a resized buffer (not `extend` over a mapped range): it is
+        // inlined into the dispatched copy and vectorises.
         along.clear();
-        along.extend((0..=m).map(|k| erf_fast((s_min + k as f32 * step) * inv_s_sqrt2)));
+        along.resize(m + 1, 0.0);
+        for (k, a) in along.iter_mut().enumerate() {
+            *a = erf_fast((s_min + k as f32 * step) * inv_s_sqrt2);
+        }
         for k in 0..=m / 2 {
             let e = along[k] + along[m - k];
             along[k] = e;
@@ -551,24 +558,44 @@ impl OutlineModel {
     }
 
     /// Places `points` samples evenly along the total length of `buf.segments`.
+    #[inline(always)]
     fn resample(&self, buf: &mut OutlineBuffers) {
-        resample_segments(&buf.segments, self.params.points, &mut buf.points);
+        resample_into(
+            &buf.segments,
+            self.params.points,
+            &mut buf.points,
+            &mut buf.lengths,
+        );
     }
 }
 
 /// Places `count` points evenly along the total length of a set of line segments (at arc
 /// lengths `(k + ½)·L/count`), into `out`.
 pub fn resample_segments(segments: &[[f32; 4]], count: usize, out: &mut Vec<[f64; 2]>) {
+    resample_into(segments, count, out, &mut Vec::new());
+}
+
+/// [`resample_segments`] with caller-owned memory for the segments' lengths, computed once
+/// (a loop of independent square roots, which vectorises) and summed in order: the same
+/// points, bit for bit, in about half the time of taking each length twice.
+#[inline(always)]
+fn resample_into(
+    segments: &[[f32; 4]],
+    count: usize,
+    out: &mut Vec<[f64; 2]>,
+    lengths: &mut Vec<f64>,
+) {
     out.clear();
-    let total: f64 = segments.iter().map(seg_len).sum();
+    lengths.clear();
+    lengths.extend(segments.iter().map(seg_len));
+    let total: f64 = lengths.iter().sum();
     if total <= 0.0 || count == 0 {
         return;
     }
     let step = total / count as f64;
     let mut next = 0.5 * step;
     let mut walked = 0.0;
-    for s in segments {
-        let l = seg_len(s);
+    for (s, &l) in segments.iter().zip(lengths.iter()) {
         while next <= walked + l && out.len() < count {
             let t = if l > 0.0 { (next - walked) / l } else { 0.0 };
             out.push([
@@ -587,6 +614,7 @@ pub fn resample_segments(segments: &[[f32; 4]], count: usize, out: &mut Vec<[f64
     }
 }
 
+#[inline(always)]
 fn seg_len(s: &[f32; 4]) -> f64 {
     let (dx, dy) = (f64::from(s[2] - s[0]), f64::from(s[3] - s[1]));
     (dx * dx + dy * dy).sqrt()

@@ -178,8 +178,8 @@ impl ShapeContextParams {
         impl pulp::WithSimd for Op<'_> {
             type Output = Result<(), ShapeError>;
             #[inline(always)]
-            fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
-                self.0.compute_impl(self.1, self.2)
+            fn with_simd<S: pulp::Simd>(self, simd: S) -> Self::Output {
+                self.0.compute_impl(simd, self.1, self.2)
             }
         }
         pulp::Arch::new().dispatch(Op(self, points, out))
@@ -188,7 +188,12 @@ impl ShapeContextParams {
     /// The body of [`ShapeContextParams::compute`], inlined into the CPU-specific copies that
     /// [`pulp::Arch::dispatch`] makes (see [`crate::shape`] on vector instructions).
     #[inline(always)]
-    fn compute_impl(&self, points: &[[f64; 2]], out: &mut Descriptors) -> Result<(), ShapeError> {
+    fn compute_impl<S: pulp::Simd>(
+        &self,
+        simd: S,
+        points: &[[f64; 2]],
+        out: &mut Descriptors,
+    ) -> Result<(), ShapeError> {
         self.check()?;
         let n = points.len();
         if n < 2 {
@@ -213,23 +218,7 @@ impl ShapeContextParams {
         let (xs, ys): (&[f64], &[f64]) = (xs, ys);
         // The mean pair distance, with four accumulators.
         let pairs = n * (n - 1) / 2;
-        let mut acc = [0f64; 4];
-        for i in 0..n {
-            let (xi, yi) = (xs[i], ys[i]);
-            let (xr, yr) = (&xs[i + 1..], &ys[i + 1..]);
-            let mut cx = xr.chunks_exact(4);
-            let mut cy = yr.chunks_exact(4);
-            for (a, b) in cx.by_ref().zip(cy.by_ref()) {
-                for k in 0..4 {
-                    let (dx, dy) = (a[k] - xi, b[k] - yi);
-                    acc[k] += (dx * dx + dy * dy).sqrt();
-                }
-            }
-            for (a, b) in cx.remainder().iter().zip(cy.remainder()) {
-                let (dx, dy) = (a - xi, b - yi);
-                acc[0] += (dx * dx + dy * dy).sqrt();
-            }
-        }
+        let acc = pair_distance_sums(simd, xs, ys);
         let mean = (acc[0] + acc[1]) + (acc[2] + acc[3]);
         let mean = mean / pairs as f64;
         out.mean_distance = mean;
@@ -371,6 +360,52 @@ impl ShapeContextParams {
     }
 }
 
+/// The distances over all pairs of points `(xs, ys)`, summed into four accumulators: the
+/// pair `(i, j)`, `j > i`, goes to accumulator `(j − i − 1) % 4`, except for the last
+/// `(n − i − 1) % 4` pairs of each `i`, which go to the first. With 4 double-precision
+/// lanes per vector (AVX2) the four run in one register; other targets get the same sums,
+/// in the same order, from plain code (so every dispatched copy gives the same bits).
+/// Explicit vectors because the compiler otherwise chose 2-lane square roots here, and the
+/// 4,950 roots of 100 points were a quarter of the descriptors' time (2-lane: 5.8 µs,
+/// 4-lane: 2.9 µs, measured alone).
+#[inline(always)]
+fn pair_distance_sums<S: pulp::Simd>(simd: S, xs: &[f64], ys: &[f64]) -> [f64; 4] {
+    let n = xs.len().min(ys.len());
+    let mut acc = [0f64; 4];
+    let four_lanes = core::mem::size_of::<S::f64s>() == core::mem::size_of::<[f64; 4]>();
+    for i in 0..n {
+        let (xi, yi) = (xs[i], ys[i]);
+        let (xr, yr) = (&xs[i + 1..n], &ys[i + 1..n]);
+        let mut cx = xr.chunks_exact(4);
+        let mut cy = yr.chunks_exact(4);
+        if four_lanes {
+            // Sizes equal, so the casts cannot fail.
+            let (vxi, vyi) = (simd.splat_f64s(xi), simd.splat_f64s(yi));
+            let mut v: S::f64s = pulp::bytemuck::cast(acc);
+            for (a, b) in cx.by_ref().zip(cy.by_ref()) {
+                let a: S::f64s = pulp::bytemuck::cast([a[0], a[1], a[2], a[3]]);
+                let b: S::f64s = pulp::bytemuck::cast([b[0], b[1], b[2], b[3]]);
+                let (dx, dy) = (simd.sub_f64s(a, vxi), simd.sub_f64s(b, vyi));
+                let d2 = simd.add_f64s(simd.mul_f64s(dx, dx), simd.mul_f64s(dy, dy));
+                v = simd.add_f64s(v, simd.sqrt_f64s(d2));
+            }
+            acc = pulp::bytemuck::cast(v);
+        } else {
+            for (a, b) in cx.by_ref().zip(cy.by_ref()) {
+                for k in 0..4 {
+                    let (dx, dy) = (a[k] - xi, b[k] - yi);
+                    acc[k] += (dx * dx + dy * dy).sqrt();
+                }
+            }
+        }
+        for (a, b) in cx.remainder().iter().zip(cy.remainder()) {
+            let (dx, dy) = (a - xi, b - yi);
+            acc[0] += (dx * dx + dy * dy).sqrt();
+        }
+    }
+    acc
+}
+
 /// The bin of the reverse vector for the paper's 12 × 5 bins: the opposite angular bin in
 /// the same ring; the discard bin (60) and the padding map to themselves.
 const OPPOSITE_PAPER: [u8; 64] = {
@@ -478,14 +513,19 @@ pub(crate) mod tests {
     #[test]
     fn dispatched_descriptors_equal_the_baseline_build_bit_for_bit() {
         // `compute` runs the copy compiled for the CPU's widest vectors; `compute_impl`
-        // called here is compiled for the baseline target. They must agree exactly.
+        // called here is compiled for the baseline target, with plain scalar code and with
+        // 4-lane vectors emulated. They must agree exactly.
         let p = ShapeContextParams::default();
-        for phase in [0.0, 0.7, 2.1] {
-            let pts = wobbly(100, phase);
-            let (mut a, mut b) = (Descriptors::default(), Descriptors::default());
+        for (phase, n) in [(0.0, 100), (0.7, 100), (2.1, 100), (1.3, 37), (0.2, 5)] {
+            let pts = wobbly(n, phase);
+            let mut a = Descriptors::default();
             p.compute(&pts, &mut a).unwrap();
-            p.compute_impl(&pts, &mut b).unwrap();
+            let mut b = Descriptors::default();
+            p.compute_impl(pulp::Scalar::new(), &pts, &mut b).unwrap();
             assert_eq!(a, b);
+            let mut c = Descriptors::default();
+            p.compute_impl(pulp::Scalar256b, &pts, &mut c).unwrap();
+            assert_eq!(a, c);
         }
     }
 
