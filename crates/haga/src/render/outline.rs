@@ -77,15 +77,21 @@ const FIX: f32 = 65536.0;
 /// `⌈x⌉` for x ≥ 0 (as an index), without a libm call.
 #[inline(always)]
 fn ceil_index(x: f32) -> usize {
-    let i = x.max(0.0) as usize;
+    let i = floor_index(x);
     if (i as f32) < x { i + 1 } else { i }
 }
 
 /// `⌊x⌋` for x ≥ 0 (as an index; negative x gives 0).
 #[inline(always)]
 fn floor_index(x: f32) -> usize {
-    x.max(0.0) as usize
+    // Through i32 (one conversion instruction, where usize takes a sequence of them):
+    // clamped to 2^24, far beyond any grid index, so the result is the same wherever it is
+    // used (grids are at most MAX_GRID nodes wide).
+    x.clamp(0.0, INDEX_CAP) as i32 as usize
 }
+
+/// The largest index [`floor_index`] returns (an f32 integer, far above [`MAX_GRID`]).
+const INDEX_CAP: f32 = 16_777_216.0;
 
 /// Field value beyond which a node is not refined further (it is inside for good; the
 /// marching-squares interpolation towards it moves by < 1 % of a cell).
@@ -145,7 +151,8 @@ impl Tables {
             return 0.0;
         }
         let f = x.max(0.0) * (EXP_N as f32 / EXP_MAX);
-        let i = f as usize;
+        // f < EXP_N here: the same index as `f as usize`, in one instruction.
+        let i = f as i32 as usize;
         let w = f - i as f32;
         self.exp[i] + w * (self.exp[i + 1] - self.exp[i])
     }
