@@ -210,6 +210,9 @@ pub struct OutlineBuffers {
     along: Vec<f32>,
     /// The segments' lengths (working memory of the resampling).
     lengths: Vec<f64>,
+    /// Per grid row, one bit per node: above the iso level (working memory of the marching
+    /// squares).
+    inside: Vec<u64>,
 }
 
 impl OutlineBuffers {
@@ -498,67 +501,98 @@ impl OutlineModel {
         let (nx, ny, h, o) = (buf.nx, buf.ny, self.cell, buf.origin);
         let f = &buf.field;
         let iso = 1.0f32;
+        // Only cells whose corners are not all on one side hold a piece of the curve: find
+        // them 64 at a time from one bit per node (the same cells in the same order as a
+        // visit of every cell, so the same segments).
+        if nx < 2 || ny < 2 {
+            return;
+        }
+        let words = nx.div_ceil(64);
+        let inside = &mut buf.inside;
+        inside.clear();
+        inside.resize(words * ny, 0);
+        for (row, bits) in f.chunks_exact(nx).zip(inside.chunks_exact_mut(words)) {
+            for (chunk, word) in row.chunks(64).zip(bits.iter_mut()) {
+                *word = chunk
+                    .iter()
+                    .enumerate()
+                    .fold(0u64, |w, (b, &v)| w | u64::from(v > iso) << b);
+            }
+        }
+        let inside: &[u64] = inside;
         for j in 0..ny.saturating_sub(1) {
-            for i in 0..nx.saturating_sub(1) {
-                let v = [
-                    f[j * nx + i],
-                    f[j * nx + i + 1],
-                    f[(j + 1) * nx + i + 1],
-                    f[(j + 1) * nx + i],
-                ];
-                let case = usize::from(v[0] > iso)
-                    | usize::from(v[1] > iso) << 1
-                    | usize::from(v[2] > iso) << 2
-                    | usize::from(v[3] > iso) << 3;
-                if case == 0 || case == 15 {
-                    continue;
+            let (top, bottom) = (&inside[j * words..], &inside[(j + 1) * words..]);
+            for w in 0..words {
+                // Bit i: node i; shifted, bit i holds node i + 1.
+                let next = |r: &[u64]| r[w] >> 1 | r.get(w + 1).map_or(0, |n| n << 63);
+                let (a, c) = (top[w], bottom[w]);
+                let mut mixed = (a ^ next(top)) | (c ^ next(bottom)) | (a ^ c);
+                // Cells i = 0 … nx − 2 only.
+                let cells = (nx - 1).saturating_sub(64 * w).min(64);
+                if cells < 64 {
+                    mixed &= (1u64 << cells) - 1;
                 }
-                let (x0, y0) = (o[0] + i as f32 * h, o[1] + j as f32 * h);
-                // Crossing point on edge e: 0 = v0–v1 (top), 1 = v1–v2 (right),
-                // 2 = v3–v2 (bottom), 3 = v0–v3 (left).
-                let cross = |e: usize| -> [f32; 2] {
-                    let (a, b, pa, pb) = match e {
-                        0 => (v[0], v[1], [x0, y0], [x0 + h, y0]),
-                        1 => (v[1], v[2], [x0 + h, y0], [x0 + h, y0 + h]),
-                        2 => (v[3], v[2], [x0, y0 + h], [x0 + h, y0 + h]),
-                        _ => (v[0], v[3], [x0, y0], [x0, y0 + h]),
+                while mixed != 0 {
+                    let i = 64 * w + mixed.trailing_zeros() as usize;
+                    mixed &= mixed - 1;
+                    let v = [
+                        f[j * nx + i],
+                        f[j * nx + i + 1],
+                        f[(j + 1) * nx + i + 1],
+                        f[(j + 1) * nx + i],
+                    ];
+                    let case = usize::from(v[0] > iso)
+                        | usize::from(v[1] > iso) << 1
+                        | usize::from(v[2] > iso) << 2
+                        | usize::from(v[3] > iso) << 3;
+                    debug_assert!(case != 0 && case != 15);
+                    let (x0, y0) = (o[0] + i as f32 * h, o[1] + j as f32 * h);
+                    // Crossing point on edge e: 0 = v0–v1 (top), 1 = v1–v2 (right),
+                    // 2 = v3–v2 (bottom), 3 = v0–v3 (left).
+                    let cross = |e: usize| -> [f32; 2] {
+                        let (a, b, pa, pb) = match e {
+                            0 => (v[0], v[1], [x0, y0], [x0 + h, y0]),
+                            1 => (v[1], v[2], [x0 + h, y0], [x0 + h, y0 + h]),
+                            2 => (v[3], v[2], [x0, y0 + h], [x0 + h, y0 + h]),
+                            _ => (v[0], v[3], [x0, y0], [x0, y0 + h]),
+                        };
+                        let t = ((iso - a) / (b - a)).clamp(0.0, 1.0);
+                        [pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])]
                     };
-                    let t = ((iso - a) / (b - a)).clamp(0.0, 1.0);
-                    [pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])]
-                };
-                let mut push = |e1: usize, e2: usize| {
-                    let (p, q) = (cross(e1), cross(e2));
-                    buf.segments.push([p[0], p[1], q[0], q[1]]);
-                };
-                let centre_in = (v[0] + v[1] + v[2] + v[3]) * 0.25 > iso;
-                match case {
-                    1 | 14 => push(3, 0),
-                    2 | 13 => push(0, 1),
-                    3 | 12 => push(3, 1),
-                    4 | 11 => push(1, 2),
-                    6 | 9 => push(0, 2),
-                    7 | 8 => push(3, 2),
-                    5 => {
-                        // v0 and v2 inside.
-                        if centre_in {
-                            push(3, 2);
-                            push(0, 1);
-                        } else {
-                            push(3, 0);
-                            push(1, 2);
+                    let mut push = |e1: usize, e2: usize| {
+                        let (p, q) = (cross(e1), cross(e2));
+                        buf.segments.push([p[0], p[1], q[0], q[1]]);
+                    };
+                    let centre_in = (v[0] + v[1] + v[2] + v[3]) * 0.25 > iso;
+                    match case {
+                        1 | 14 => push(3, 0),
+                        2 | 13 => push(0, 1),
+                        3 | 12 => push(3, 1),
+                        4 | 11 => push(1, 2),
+                        6 | 9 => push(0, 2),
+                        7 | 8 => push(3, 2),
+                        5 => {
+                            // v0 and v2 inside.
+                            if centre_in {
+                                push(3, 2);
+                                push(0, 1);
+                            } else {
+                                push(3, 0);
+                                push(1, 2);
+                            }
                         }
-                    }
-                    10 => {
-                        // v1 and v3 inside.
-                        if centre_in {
-                            push(3, 0);
-                            push(1, 2);
-                        } else {
-                            push(0, 1);
-                            push(3, 2);
+                        10 => {
+                            // v1 and v3 inside.
+                            if centre_in {
+                                push(3, 0);
+                                push(1, 2);
+                            } else {
+                                push(0, 1);
+                                push(3, 2);
+                            }
                         }
+                        _ => {}
                     }
-                    _ => {}
                 }
             }
         }
@@ -648,6 +682,75 @@ mod tests {
             model.outline_impl(&mut b).unwrap();
             assert_eq!(pa, b.points);
             assert_eq!(a.field, b.field);
+        }
+    }
+
+    #[test]
+    fn marching_squares_visits_exactly_the_mixed_cells_in_order() {
+        // Grids wider than one 64-bit word (the default body's are narrower), with values
+        // 0.5 or 1.5 so that every crossing is an edge midpoint and every segment's middle
+        // lies strictly inside its cell.
+        let d = crate::data::locate_data(None).unwrap();
+        let skel = Skeleton::from_asf_file(d.join("cmu/07.asf")).unwrap();
+        let model = OutlineModel::new(&skel, OutlineParams::default());
+        let h = model.cell;
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for (nx, ny) in [(150, 6), (64, 5), (65, 4), (128, 3), (3, 3), (1, 4), (7, 1)] {
+            let mut buf = OutlineBuffers {
+                nx,
+                ny,
+                origin: [-3.0, 2.0],
+                ..Default::default()
+            };
+            buf.field = (0..nx * ny)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    if state.is_multiple_of(3) { 1.5 } else { 0.5 }
+                })
+                .collect();
+            if nx > 64 {
+                // Cell 63 of the first row spans the two words.
+                buf.field[63] = 0.5;
+                buf.field[64] = 1.5;
+            }
+            model.march(&mut buf);
+            let f = &buf.field;
+            let mut expected = Vec::new();
+            for j in 0..ny.saturating_sub(1) {
+                for i in 0..nx.saturating_sub(1) {
+                    let corners = [
+                        f[j * nx + i],
+                        f[j * nx + i + 1],
+                        f[(j + 1) * nx + i + 1],
+                        f[(j + 1) * nx + i],
+                    ];
+                    let above = corners.iter().filter(|&&v| v > 1.0).count();
+                    let saddle = above == 2 && (corners[0] > 1.0) == (corners[2] > 1.0);
+                    match above {
+                        0 | 4 => {}
+                        _ if saddle => expected.extend([(i, j), (i, j)]),
+                        _ => expected.push((i, j)),
+                    }
+                }
+            }
+            let cells: Vec<(usize, usize)> = buf
+                .segments
+                .iter()
+                .map(|s| {
+                    let (mx, my) = (0.5 * (s[0] + s[2]), 0.5 * (s[1] + s[3]));
+                    (
+                        ((mx - buf.origin[0]) / h).floor() as usize,
+                        ((my - buf.origin[1]) / h).floor() as usize,
+                    )
+                })
+                .collect();
+            assert_eq!(cells, expected, "{nx} x {ny}");
+            if nx > 64 {
+                // Some cell reaches a node of the second word.
+                assert!(expected.contains(&(63, 0)));
+            }
         }
     }
 
