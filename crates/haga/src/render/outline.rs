@@ -29,8 +29,10 @@
 //! Speed (this runs in every fitness evaluation): `exp` comes from an interpolated table
 //! (absolute error < 1e-5) and a per-row recurrence, `erf` from a rational approximation
 //! (A&S 7.1.28, < 2e-6), each bone only touches the grid nodes within 3σ of it
-//! (beyond that the field is < 1.1 % of the iso level), and everything writes into a
-//! caller-owned [`OutlineBuffers`]: no allocation once the buffers have grown.
+//! (beyond that the field is < 1.1 % of the iso level), marching squares looks only at the
+//! cells whose corners straddle the iso level (found 64 at a time from one bit per node),
+//! and everything writes into a caller-owned [`OutlineBuffers`]: no allocation once the
+//! buffers have grown.
 
 use super::RenderError;
 use super::body::{BODY_PARTS, CALIBRATED_SCALE, bone_radii};
