@@ -523,7 +523,8 @@ impl OutlineModel {
         }
         let inside: &[u64] = inside;
         for j in 0..ny.saturating_sub(1) {
-            let (top, bottom) = (&inside[j * words..], &inside[(j + 1) * words..]);
+            let top = &inside[j * words..(j + 1) * words];
+            let bottom = &inside[(j + 1) * words..(j + 2) * words];
             for w in 0..words {
                 // Bit i: node i; shifted, bit i holds node i + 1.
                 let next = |r: &[u64]| r[w] >> 1 | r.get(w + 1).map_or(0, |n| n << 63);
