@@ -503,12 +503,12 @@ impl OutlineModel {
         let (nx, ny, h, o) = (buf.nx, buf.ny, self.cell, buf.origin);
         let f = &buf.field;
         let iso = 1.0f32;
-        // Only cells whose corners are not all on one side hold a piece of the curve: find
-        // them 64 at a time from one bit per node (the same cells in the same order as a
-        // visit of every cell, so the same segments).
         if nx < 2 || ny < 2 {
             return;
         }
+        // Only cells whose corners are not all on one side hold a piece of the curve: find
+        // them 64 at a time from one bit per node (the same cells in the same order as a
+        // visit of every cell, so the same segments).
         let words = nx.div_ceil(64);
         let inside = &mut buf.inside;
         inside.clear();
@@ -522,7 +522,7 @@ impl OutlineModel {
             }
         }
         let inside: &[u64] = inside;
-        for j in 0..ny.saturating_sub(1) {
+        for j in 0..ny - 1 {
             let top = &inside[j * words..(j + 1) * words];
             let bottom = &inside[(j + 1) * words..(j + 2) * words];
             for w in 0..words {
@@ -531,7 +531,7 @@ impl OutlineModel {
                 let (a, c) = (top[w], bottom[w]);
                 let mut mixed = (a ^ next(top)) | (c ^ next(bottom)) | (a ^ c);
                 // Cells i = 0 … nx − 2 only.
-                let cells = (nx - 1).saturating_sub(64 * w).min(64);
+                let cells = (nx - 1 - 64 * w).min(64);
                 if cells < 64 {
                     mixed &= (1u64 << cells) - 1;
                 }
@@ -574,25 +574,16 @@ impl OutlineModel {
                         4 | 11 => push(1, 2),
                         6 | 9 => push(0, 2),
                         7 | 8 => push(3, 2),
-                        5 => {
-                            // v0 and v2 inside.
-                            if centre_in {
-                                push(3, 2);
-                                push(0, 1);
-                            } else {
-                                push(3, 0);
-                                push(1, 2);
-                            }
-                        }
-                        10 => {
-                            // v1 and v3 inside.
-                            if centre_in {
-                                push(3, 0);
-                                push(1, 2);
-                            } else {
-                                push(0, 1);
-                                push(3, 2);
-                            }
+                        5 | 10 => {
+                            // Saddles (5: v0 and v2 inside; 10: v1 and v3): the centre
+                            // decides which corners the curve joins.
+                            let [(a, b), (c, d)] = match (case, centre_in) {
+                                (5, true) => [(3, 2), (0, 1)],
+                                (5, false) | (10, true) => [(3, 0), (1, 2)],
+                                _ => [(0, 1), (3, 2)],
+                            };
+                            push(a, b);
+                            push(c, d);
                         }
                         _ => {}
                     }
