@@ -33,7 +33,10 @@ fn describe(p: &[[f64; 2]]) -> Descriptors {
 fn identical_sets_cost_zero() {
     let d = describe(&blob(0.0));
     for kind in [CostKind::Paper, CostKind::Symmetric, CostKind::Assignment] {
-        assert!(matching_cost(&d, &d, kind).abs() < 1e-9, "{kind:?}");
+        // Zero up to single-precision rounding: the pruned Eq. (3) sums, per query point,
+        // `H + G − 4 Σ q c / (q + c)` (totals near 2), clamped at 0 (see `shape::cost`).
+        let c = matching_cost(&d, &d, kind);
+        assert!((0.0..1e-5).contains(&c), "{kind:?}: {c}");
     }
     assert!(matching_cost(&d, &describe(&blob(1.0)), CostKind::Paper) > 1.0);
 }

@@ -88,6 +88,11 @@ pub struct Descriptors {
     /// zeros), so one instruction scores a query bin against 8 candidates (see
     /// [`super::cost`]).
     pub groups: Vec<f32>,
+    /// Per group of 8 histograms, the running sums of their rings: group `g` is
+    /// `(rings + 1) × 8` floats, entry `r` of histogram `8g + k` at
+    /// `g × 8 × (rings + 1) + 8r + k` the sum of rings `0 … r − 1` (so entry 0 is 0 and the
+    /// last the histogram's total), for the χ² bound of [`super::cost`].
+    pub ring_groups: Vec<f32>,
 }
 
 /// Floats per row of [`Descriptors::sectors`].
@@ -114,6 +119,19 @@ impl Descriptors {
     pub fn group(&self, g: usize) -> &[f32] {
         let size = 8 * self.bins;
         &self.groups[g * size..(g + 1) * size]
+    }
+
+    /// Group `g` of [`Descriptors::ring_groups`]: `rings + 1` runs of 8 floats.
+    pub fn ring_group(&self, g: usize) -> &[f32] {
+        let size = 8 * (self.bins / self.angular.max(1) + 1);
+        &self.ring_groups[g * size..(g + 1) * size]
+    }
+
+    /// Histogram `i`'s mass in rings `0 … r − 1` (`r` = the number of rings: its total, 1
+    /// or 0 for an empty histogram, up to rounding), from [`Descriptors::ring_groups`].
+    pub fn ring_prefix(&self, i: usize, r: usize) -> f32 {
+        let rings = self.bins / self.angular.max(1);
+        self.ring_groups[(i / 8) * 8 * (rings + 1) + 8 * r.min(rings) + i % 8]
     }
 
     /// Angular-sector sums of histogram `i` (16 floats; bins of sectors beyond 16 are folded
@@ -354,6 +372,25 @@ impl ShapeContextParams {
                 for (k, v) in bin.iter_mut().enumerate().take(lanes) {
                     *v = rows[k * stride + b];
                 }
+            }
+        }
+        // Their rings' running sums, in ring order.
+        let rings = bins / a;
+        out.ring_groups.clear();
+        out.ring_groups.resize(n.div_ceil(8) * 8 * (rings + 1), 0.0);
+        for (block, sums) in out
+            .groups
+            .chunks_exact(8 * bins)
+            .zip(out.ring_groups.chunks_exact_mut(8 * (rings + 1)))
+        {
+            let mut run = [0f32; 8];
+            for (ring, dst) in block.chunks_exact(8 * a).zip(sums[8..].chunks_exact_mut(8)) {
+                for bin in ring.chunks_exact(8) {
+                    for (r, &v) in run.iter_mut().zip(bin) {
+                        *r += v;
+                    }
+                }
+                dst.copy_from_slice(&run);
             }
         }
         Ok(())

@@ -7,9 +7,8 @@
 //! Speed. Because Eq. (3) needs only each query row's minimum, most candidates are ruled
 //! out by lower bounds instead of being scored, and those that are scored are scored 8 at a
 //! time: [`Descriptors::groups`] holds the candidates' histograms in groups of 8, bin-major,
-//! so one vector instruction compares a query bin with the same bin of 8 candidates
-//! (`d² / (s + ε)`, exact for empty bins where d = s = 0), with no horizontal sums and no
-//! per-candidate branches. For each query row:
+//! so one vector instruction compares a query bin with the same bin of 8 candidates, with
+//! no horizontal sums and no per-candidate branches. For each query row:
 //! * the group holding the previous row's best candidate is scored first (neighbouring
 //!   boundary points match neighbouring model points), which makes the row's best small
 //!   early;
@@ -17,16 +16,31 @@
 //!   angular-sector sums (vectorised across the group, one contiguous block) is at most the
 //!   full L1, and `χ² ≥ L1²/4` (Cauchy–Schwarz, for histograms summing to at most 1), so a
 //!   group whose 8 values all reach `2√best` is skipped whole;
-//! * a group that passes is scored ring by ring from the outermost (which holds most of the
-//!   mass), and dropped as soon as all 8 partial sums reach the row's best.
+//! * a group that passes is scored on the query's non-empty bins only (about 21 of 60),
+//!   from `2χ² = H + G − 4 Σ_b q_b c_b / (q_b + c_b)` (below), the outermost ring first,
+//!   and dropped after it if a lower bound on all 8 reaches the row's best.
 //!
-//! On `haga bench fitness`'s pairs a row scores about 5.5 of the 13 groups, 3.3 rings each.
-//! This replaced a per-candidate cascade (sector χ², full L1, then χ² with its own early
-//! exit), which did fewer divisions but spent its time on branches and horizontal sums:
-//! 93.5 → 48.9 µs per 100 × 100 cost. Scoring only the query's non-empty bins (about 21 of
-//! 60; the empty ones add the candidate's value) was measured slower still (54 µs).
+//! The sparse form. With `G = Σ q_b` and `H = Σ c_b` the two histograms' totals,
+//! `(q − c)²/(q + c) = (q + c) − 4qc/(q + c)`, and a bin empty in the query contributes just
+//! `c`, so `2χ² = H + G − 4 Σ_{q_b > 0} q_b c_b/(q_b + c_b)`: four operations per touched bin
+//! (multiply, add, divide, add) instead of six, on a third of the bins, with the totals
+//! precomputed ([`Descriptors::ring_groups`]). It rounds differently from the direct sum: an
+//! identical pair gives a few 1e-8 instead of 0 (clamped at 0 from below). The bound after
+//! the outermost ring: each unscored term `qc/(q + c) ≤ min(q, c)`, so the inner rings add
+//! at most `min(G_inner, H_inner)` to the sum.
 //!
-//! All bounds are exact, so the cost equals the plain Eq. (3) (up to float rounding).
+//! On `haga bench fitness`'s pairs a row scores about 5 of the 13 groups. History: a
+//! per-candidate cascade (sector χ², full L1, then χ² with its own early exit) did fewer
+//! divisions but spent its time on branches and horizontal sums (93.5 µs per 100 × 100
+//! cost); the dense groups scored ring by ring (all 60 bins, 6 operations each, an exit
+//! after each ring) took 48.9 µs; the sparse form took the cost 15–35 % lower again
+//! (session 23, alternating in one process). A sparse list built per query row with an exit
+//! after every ring was slower than the dense kernel (variable trip counts, the list's
+//! construction); the bit mask walked in one loop, with one exit, is what won. Newton
+//! reciprocals in place of the division (3 steps, for full precision) were slower: this CPU
+//! divides 8 floats faster than it runs 7 more instructions.
+//!
+//! All bounds are exact, so the cost equals the plain Eq. (3) up to float rounding.
 //!
 //! Stopping early ([`matching_cost_within`]): Eq. (3) is a sum of non-negative terms, so once
 //! the running sum over the query rows passes a caller's limit the candidate is proven worse
@@ -128,8 +142,8 @@ pub fn paper_cost_within(query: &Descriptors, candidate: &Descriptors, limit: f6
     impl pulp::WithSimd for Op<'_> {
         type Output = f64;
         #[inline(always)]
-        fn with_simd<S: pulp::Simd>(self, _: S) -> f64 {
-            paper_cost_within_impl(self.0, self.1, self.2)
+        fn with_simd<S: pulp::Simd>(self, simd: S) -> f64 {
+            paper_cost_within_impl(simd, self.0, self.1, self.2)
         }
     }
     pulp::Arch::new().dispatch(Op(query, candidate, limit))
@@ -138,7 +152,12 @@ pub fn paper_cost_within(query: &Descriptors, candidate: &Descriptors, limit: f6
 /// The body of [`paper_cost_within`], inlined into the CPU-specific copies that
 /// [`pulp::Arch::dispatch`] makes (see [`crate::shape`] on vector instructions).
 #[inline(always)]
-fn paper_cost_within_impl(query: &Descriptors, candidate: &Descriptors, limit: f64) -> f64 {
+fn paper_cost_within_impl<S: pulp::Simd>(
+    simd: S,
+    query: &Descriptors,
+    candidate: &Descriptors,
+    limit: f64,
+) -> f64 {
     debug_assert_eq!(query.bins, candidate.bins);
     let m = candidate.len;
     if m == 0 {
@@ -154,6 +173,7 @@ fn paper_cost_within_impl(query: &Descriptors, candidate: &Descriptors, limit: f
     for j in 0..query.len {
         let q = &query.row(j)[..bins];
         let qs = &query.sector_row(j)[..sb];
+        let sparse = SparseQuery::new(query, j);
         let mut best = f32::INFINITY;
         let mut best_u = start;
         // χ² ≥ L1²/4, so L1 ≥ 2√best proves a candidate cannot beat the best.
@@ -174,44 +194,16 @@ fn paper_cost_within_impl(query: &Descriptors, candidate: &Descriptors, limit: f
                 }
             }
             let lanes = (m - 8 * g).min(8);
-            // χ² of the 8 candidates at once, ring by ring from the outermost (most of the
-            // mass), two accumulators per lane; lanes past the last candidate start at ∞.
-            let mut acc = [0f32; 8];
-            acc[lanes..].fill(f32::INFINITY);
-            let mut acc2 = [0f32; 8];
             let twice = 2.0 * best;
-            let block = candidate.group(g);
-            let mut beaten = false;
-            for (qr, cr) in q.rchunks(ring).zip(block.rchunks(8 * ring)) {
-                let mut qp = qr.chunks_exact(2);
-                let mut cp = cr.chunks_exact(16);
-                for (qv, cv) in qp.by_ref().zip(cp.by_ref()) {
-                    let (q0, q1) = (qv[0], qv[1]);
-                    for k in 0..8 {
-                        let d = q0 - cv[k];
-                        acc[k] += d * d / (q0 + cv[k] + 1e-30);
-                        let d = q1 - cv[8 + k];
-                        acc2[k] += d * d / (q1 + cv[8 + k] + 1e-30);
-                    }
-                }
-                if let ([q0], cv) = (qp.remainder(), cp.remainder()) {
-                    for k in 0..8 {
-                        let d = q0 - cv[k];
-                        acc[k] += d * d / (q0 + cv[k] + 1e-30);
-                    }
-                }
-                // Partial sums of non-negative terms: once every lane reaches 2·best, none
-                // of the 8 can beat it.
-                if acc.iter().zip(&acc2).all(|(&a, &b)| a + b >= twice) {
-                    beaten = true;
-                    break;
-                }
-            }
-            if beaten {
+            let scored = match sparse {
+                Some(row) => score_group_sparse(simd, row, candidate, g, lanes, twice),
+                None => score_group_dense(q, candidate.group(g), ring, lanes, twice),
+            };
+            let Some(sums) = scored else {
                 continue;
-            }
-            for (k, (&a, &b)) in acc.iter().zip(&acc2).enumerate().take(lanes) {
-                let v = 0.5 * (a + b);
+            };
+            for (k, &sum) in sums.iter().enumerate().take(lanes) {
+                let v = 0.5 * sum;
                 if v < best {
                     best = v;
                     best_u = 8 * g + k;
@@ -226,6 +218,229 @@ fn paper_cost_within_impl(query: &Descriptors, candidate: &Descriptors, limit: f
         }
     }
     total
+}
+
+/// Twice the χ² of query histogram `q` against the 8 candidates of `block` (bin-major, 8
+/// values per bin), every bin scored: the kernel for histograms of more than 64 bins (see
+/// [`score_group_sparse`] for the paper's). Ring by ring from the outermost (most of the
+/// mass), two accumulators per lane (even and odd bins of a ring) summed at the end; lanes
+/// past `lanes` start at ∞. `None` as soon as every lane's partial sum reaches `twice`
+/// (partial sums of non-negative terms: none of the 8 can beat it). Plain code that the
+/// compiler vectorises.
+#[inline(always)]
+fn score_group_dense(
+    q: &[f32],
+    block: &[f32],
+    ring: usize,
+    lanes: usize,
+    twice: f32,
+) -> Option<[f32; 8]> {
+    let mut acc = [0f32; 8];
+    acc[lanes..].fill(f32::INFINITY);
+    let mut acc2 = [0f32; 8];
+    for (qr, cr) in q.rchunks(ring).zip(block.rchunks(8 * ring)) {
+        let mut qp = qr.chunks_exact(2);
+        let mut cp = cr.chunks_exact(16);
+        for (qv, cv) in qp.by_ref().zip(cp.by_ref()) {
+            let (q0, q1) = (qv[0], qv[1]);
+            for k in 0..8 {
+                let d = q0 - cv[k];
+                acc[k] += d * d / (q0 + cv[k] + 1e-30);
+                let d = q1 - cv[8 + k];
+                acc2[k] += d * d / (q1 + cv[8 + k] + 1e-30);
+            }
+        }
+        if let ([q0], cv) = (qp.remainder(), cp.remainder()) {
+            for k in 0..8 {
+                let d = q0 - cv[k];
+                acc[k] += d * d / (q0 + cv[k] + 1e-30);
+            }
+        }
+        if acc.iter().zip(&acc2).all(|(&a, &b)| a + b >= twice) {
+            return None;
+        }
+    }
+    let mut sums = [0f32; 8];
+    for ((s, &a), &b) in sums.iter_mut().zip(&acc).zip(&acc2) {
+        *s = a + b;
+    }
+    Some(sums)
+}
+
+/// A query row's data for [`score_group_sparse`].
+#[derive(Clone, Copy)]
+struct SparseQuery<'a> {
+    /// The histogram.
+    q: &'a [f32],
+    /// Its non-empty bins among the outermost ring's, one bit each.
+    outer: u64,
+    /// Its non-empty bins among the other rings'.
+    inner: u64,
+    /// Its total G.
+    total: f32,
+    /// Its mass in the rings inside the outermost.
+    inner_mass: f32,
+}
+
+impl<'a> SparseQuery<'a> {
+    /// Row `j` of `query`, or `None` if its histograms have more than 64 bins.
+    #[inline(always)]
+    fn new(query: &'a Descriptors, j: usize) -> Option<Self> {
+        let bins = query.bins;
+        let a = query.angular.max(1);
+        if bins > 64 || bins < a {
+            return None;
+        }
+        let q = &query.row(j)[..bins];
+        let mut mask = 0u64;
+        for (b, &v) in q.iter().enumerate() {
+            mask |= u64::from(v > 0.0) << b;
+        }
+        let rings = bins / a;
+        let split = (rings - 1) * a;
+        let low = (1u64 << split) - 1;
+        Some(SparseQuery {
+            q,
+            outer: mask & !low,
+            inner: mask & low,
+            total: query.ring_prefix(j, rings),
+            inner_mass: query.ring_prefix(j, rings - 1),
+        })
+    }
+}
+
+/// Twice the χ² of a query row against the 8 candidates of group `g`, from
+/// `2χ² = H + G − 4 Σ_b q_b c_b / (q_b + c_b)` over the query's non-empty bins (G and H the
+/// two histograms' totals: a bin empty in the query adds c_b, which the totals account
+/// for), so only those bins are touched: about 21 of the paper's 60. The outermost ring
+/// (most of the mass) is scored first; the other rings' terms then sum to at most
+/// `min(G_inner, H_inner)` (each term `q c/(q + c) ≤ min(q, c)`), which bounds χ² from
+/// below, and the group is dropped (`None`) if every lane's bound reaches `twice`. Lanes
+/// past `lanes` are ∞.
+///
+/// With 8-lane vectors (AVX2) the lanes are explicit vectors; otherwise plain code performs
+/// the same operations in the same order (bit-identical, see [`crate::shape`]).
+#[inline(always)]
+fn score_group_sparse<S: pulp::Simd>(
+    simd: S,
+    row: SparseQuery<'_>,
+    candidate: &Descriptors,
+    g: usize,
+    lanes: usize,
+    twice: f32,
+) -> Option<[f32; 8]> {
+    let block = candidate.group(g);
+    let sums = candidate.ring_group(g);
+    let rings = candidate.bins / candidate.angular.max(1);
+    // H + G per lane, ∞ for the lanes past the last candidate.
+    let mut both = [f32::INFINITY; 8];
+    for (b, &h) in both
+        .iter_mut()
+        .zip(&sums[8 * rings..8 * rings + 8])
+        .take(lanes)
+    {
+        *b = h + row.total;
+    }
+    // min(G_inner, H_inner) per lane.
+    let mut rest = [0f32; 8];
+    for (r, &h) in rest.iter_mut().zip(&sums[8 * (rings - 1)..8 * rings]) {
+        *r = h.min(row.inner_mass);
+    }
+    if core::mem::size_of::<S::f32s>() == core::mem::size_of::<[f32; 8]>() {
+        // Sizes equal, so the casts cannot fail.
+        let both: S::f32s = pulp::bytemuck::cast(both);
+        let rest: S::f32s = pulp::bytemuck::cast(rest);
+        let four = simd.splat_f32s(4.0);
+        let zero = simd.splat_f32s(0.0);
+        let (va, vb) = harmonic_sums(simd, row.q, block, row.outer, (zero, zero));
+        let lower = simd.sub_f32s(
+            both,
+            simd.mul_f32s(four, simd.add_f32s(simd.add_f32s(va, vb), rest)),
+        );
+        if simd.reduce_min_f32s(lower) >= twice {
+            return None;
+        }
+        let (va, vb) = harmonic_sums(simd, row.q, block, row.inner, (va, vb));
+        let out = simd.sub_f32s(both, simd.mul_f32s(four, simd.add_f32s(va, vb)));
+        Some(pulp::bytemuck::cast(simd.max_f32s(out, zero)))
+    } else {
+        let (va, vb) = harmonic_sums_plain(row.q, block, row.outer, ([0.0; 8], [0.0; 8]));
+        let lower = (0..8).map(|l| both[l] - 4.0 * ((va[l] + vb[l]) + rest[l]));
+        if lower.fold(f32::INFINITY, f32::min) >= twice {
+            return None;
+        }
+        let (va, vb) = harmonic_sums_plain(row.q, block, row.inner, (va, vb));
+        let mut out = [0f32; 8];
+        for (l, o) in out.iter_mut().enumerate() {
+            *o = (both[l] - 4.0 * (va[l] + vb[l])).max(0.0);
+        }
+        Some(out)
+    }
+}
+
+/// Bin `b`'s 8 candidate values in a bin-major group.
+#[inline(always)]
+fn column(block: &[f32], b: usize) -> &[f32; 8] {
+    &pulp::as_arrays::<8, f32>(&block[8 * b..]).0[0]
+}
+
+/// Adds the terms `q_b c_b / (q_b + c_b)` of the bins in `mask` to two accumulators
+/// (alternately, in increasing bin order), explicit vectors.
+#[inline(always)]
+fn harmonic_sums<S: pulp::Simd>(
+    simd: S,
+    q: &[f32],
+    block: &[f32],
+    mut mask: u64,
+    (mut va, mut vb): (S::f32s, S::f32s),
+) -> (S::f32s, S::f32s) {
+    while mask != 0 {
+        let b = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        va = simd.add_f32s(va, harmonic_term(simd, q[b], column(block, b)));
+        if mask == 0 {
+            break;
+        }
+        let b = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        vb = simd.add_f32s(vb, harmonic_term(simd, q[b], column(block, b)));
+    }
+    (va, vb)
+}
+
+/// [`harmonic_sums`] in plain code (the same operations in the same order).
+#[inline(always)]
+fn harmonic_sums_plain(
+    q: &[f32],
+    block: &[f32],
+    mut mask: u64,
+    (mut va, mut vb): ([f32; 8], [f32; 8]),
+) -> ([f32; 8], [f32; 8]) {
+    let add = |acc: &mut [f32; 8], q: f32, c: &[f32; 8]| {
+        for (a, &c) in acc.iter_mut().zip(c) {
+            *a += q * c / (q + c);
+        }
+    };
+    while mask != 0 {
+        let b = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        add(&mut va, q[b], column(block, b));
+        if mask == 0 {
+            break;
+        }
+        let b = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        add(&mut vb, q[b], column(block, b));
+    }
+    (va, vb)
+}
+
+/// One bin's terms `q c / (q + c)` against 8 candidates (`q > 0`), explicit vectors.
+#[inline(always)]
+fn harmonic_term<S: pulp::Simd>(simd: S, q: f32, c: &[f32; 8]) -> S::f32s {
+    let qv = simd.splat_f32s(q);
+    let c: S::f32s = pulp::bytemuck::cast(*c);
+    simd.div_f32s(simd.mul_f32s(qv, c), simd.add_f32s(qv, c))
 }
 
 /// The full χ² matrix, query rows × candidate columns.
@@ -330,14 +545,58 @@ mod tests {
         p.compute(&wobbly(100, 0.0), &mut q).unwrap();
         for phase in [0.2, 1.0, 3.0] {
             p.compute(&wobbly(100, phase), &mut c).unwrap();
-            let full = paper_cost_within_impl(&q, &c, f64::INFINITY);
+            let full = paper_cost_within_impl(pulp::Scalar::new(), &q, &c, f64::INFINITY);
             assert!(full > 0.0);
             for limit in [f64::INFINITY, full, 0.5 * full] {
                 let a = paper_cost_within(&q, &c, limit);
-                let b = paper_cost_within_impl(&q, &c, limit);
+                let b = paper_cost_within_impl(pulp::Scalar::new(), &q, &c, limit);
                 assert_eq!(a.to_bits(), b.to_bits(), "phase {phase}, limit {limit}");
             }
         }
+    }
+
+    #[test]
+    fn sparse_group_scores_equal_the_plain_formula() {
+        // Every query row against every candidate, from the baseline and the dispatched
+        // copies of the kernel, including empty histograms: a far outlier (whose pairs all
+        // lie beyond the outer edge) in each set.
+        let p = ShapeContextParams::default();
+        let (mut q, mut c) = (Descriptors::default(), Descriptors::default());
+        let mut a = wobbly(37, 0.0);
+        a.push([1e4, -3e4]);
+        let mut b = wobbly(45, 1.3);
+        b.push([-2e4, 1e4]);
+        p.compute(&a, &mut q).unwrap();
+        p.compute(&b, &mut c).unwrap();
+        assert_eq!(
+            q.ring_prefix(q.len - 1, 5),
+            0.0,
+            "the outlier's histogram is empty"
+        );
+        struct Op<'a>(&'a Descriptors, &'a Descriptors, usize, usize);
+        impl pulp::WithSimd for Op<'_> {
+            type Output = Option<[f32; 8]>;
+            #[inline(always)]
+            fn with_simd<S: pulp::Simd>(self, simd: S) -> Self::Output {
+                let row = SparseQuery::new(self.0, self.2)?;
+                let lanes = (self.1.len - 8 * self.3).min(8);
+                score_group_sparse(simd, row, self.1, self.3, lanes, f32::INFINITY)
+            }
+        }
+        let mut worst = 0.0f64;
+        for j in 0..q.len {
+            for g in 0..c.sector_group_count() {
+                let plain =
+                    pulp::WithSimd::with_simd(Op(&q, &c, j, g), pulp::Scalar::new()).unwrap();
+                let fast = pulp::Arch::new().dispatch(Op(&q, &c, j, g)).unwrap();
+                assert_eq!(plain.map(f32::to_bits), fast.map(f32::to_bits));
+                for (k, &twice) in plain.iter().enumerate().take((c.len - 8 * g).min(8)) {
+                    let exact = chi2(q.row(j), c.row(8 * g + k));
+                    worst = worst.max((0.5 * f64::from(twice) - exact).abs());
+                }
+            }
+        }
+        assert!(worst < 1e-6, "largest difference {worst}");
     }
 
     #[test]
