@@ -93,6 +93,11 @@ pub struct Descriptors {
     /// `g × 8 × (rings + 1) + 8r + k` the sum of rings `0 … r − 1` (so entry 0 is 0 and the
     /// last the histogram's total), for the χ² bound of [`super::cost`].
     pub ring_groups: Vec<f32>,
+    /// Per histogram, its non-empty bins as the bits of a `u64`, once
+    /// [`Descriptors::index_nonzero_bins`] has run (histograms of at most 64 bins; empty
+    /// otherwise, and cleared by every [`ShapeContextParams::compute`]): the query side of
+    /// [`super::cost`]'s sparse kernel, which otherwise finds them row by row.
+    pub nonzero: Vec<u64>,
 }
 
 /// Floats per row of [`Descriptors::sectors`].
@@ -125,6 +130,20 @@ impl Descriptors {
     pub fn ring_group(&self, g: usize) -> &[f32] {
         let size = 8 * (self.bins / self.angular.max(1) + 1);
         &self.ring_groups[g * size..(g + 1) * size]
+    }
+
+    /// Records each histogram's non-empty bins in [`Descriptors::nonzero`], for sets that are
+    /// matched many times as the query of Eq. (3) (an observation); histograms of more than
+    /// 64 bins are not indexed.
+    pub fn index_nonzero_bins(&mut self) {
+        self.nonzero.clear();
+        if self.bins > 64 {
+            return;
+        }
+        for i in 0..self.len {
+            let mask = nonzero_mask(&self.row(i)[..self.bins]);
+            self.nonzero.push(mask);
+        }
     }
 
     /// Histogram `i`'s mass in rings `0 … r − 1` (`r` = the number of rings: its total, 1
@@ -222,6 +241,7 @@ impl ShapeContextParams {
         // counted (branch-free), and it is cleared afterwards.
         let stride = (bins + 1).div_ceil(8) * 8;
         out.len = n;
+        out.nonzero.clear();
         out.stride = stride;
         out.bins = bins;
         out.angular = self.angular;
@@ -500,6 +520,16 @@ fn codes_paper(
         let ab = (6 * u32::from(lower) + k) * u32::from(!zero);
         *c = if d2 >= outer2 { 60 } else { rb * 12 + ab };
     }
+}
+
+/// The non-empty bins of a histogram of at most 64 bins, one bit each (bit `b` for bin `b`).
+#[inline(always)]
+pub(crate) fn nonzero_mask(h: &[f32]) -> u64 {
+    let mut mask = 0u64;
+    for (b, &v) in h.iter().enumerate().take(64) {
+        mask |= u64::from(v > 0.0) << b;
+    }
+    mask
 }
 
 /// The bin of (dx, dy) among `a` equal angular bins, by atan2 (any bin count).

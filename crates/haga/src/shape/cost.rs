@@ -292,10 +292,12 @@ impl<'a> SparseQuery<'a> {
             return None;
         }
         let q = &query.row(j)[..bins];
-        let mut mask = 0u64;
-        for (b, &v) in q.iter().enumerate() {
-            mask |= u64::from(v > 0.0) << b;
-        }
+        let mask = match query.nonzero.get(j) {
+            Some(&mask) if query.nonzero.len() == query.len => mask,
+            _ => super::context::nonzero_mask(q),
+        };
+        // Only bits of real bins (a hand-edited index cannot send the kernel past the row).
+        let mask = mask & (u64::MAX >> (64 - bins));
         let rings = bins / a;
         let split = (rings - 1) * a;
         let low = (1u64 << split) - 1;
@@ -597,6 +599,13 @@ mod tests {
             }
         }
         assert!(worst < 1e-6, "largest difference {worst}");
+        // The query's bins indexed once give the same cost, bit for bit.
+        let plain = paper_cost(&q, &c);
+        q.index_nonzero_bins();
+        assert_eq!(q.nonzero.len(), q.len);
+        assert_eq!(paper_cost(&q, &c).to_bits(), plain.to_bits());
+        p.compute(&a, &mut q).unwrap();
+        assert!(q.nonzero.is_empty(), "a new computation drops the index");
     }
 
     #[test]

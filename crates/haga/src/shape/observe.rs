@@ -116,6 +116,7 @@ impl Observation {
         }
         let mut descriptors = Descriptors::default();
         params.context.compute(&points, &mut descriptors)?;
+        descriptors.index_nonzero_bins();
         Ok(Self {
             points,
             descriptors,
