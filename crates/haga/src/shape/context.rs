@@ -62,6 +62,8 @@ pub struct Descriptors {
     pub bins: usize,
     /// Angular bins per radial ring (bins `r × angular … (r + 1) × angular − 1` are ring `r`).
     pub angular: usize,
+    /// Radial rings (`bins / angular`).
+    pub rings: usize,
     /// Row-major histograms.
     pub data: Vec<f32>,
     /// The mean pair distance the set was normalised by.
@@ -128,7 +130,7 @@ impl Descriptors {
 
     /// Group `g` of [`Descriptors::ring_groups`]: `rings + 1` runs of 8 floats.
     pub fn ring_group(&self, g: usize) -> &[f32] {
-        let size = 8 * (self.bins / self.angular.max(1) + 1);
+        let size = 8 * (self.rings + 1);
         &self.ring_groups[g * size..(g + 1) * size]
     }
 
@@ -149,7 +151,7 @@ impl Descriptors {
     /// Histogram `i`'s mass in rings `0 … r − 1` (`r` = the number of rings: its total, 1
     /// or 0 for an empty histogram, up to rounding), from [`Descriptors::ring_groups`].
     pub fn ring_prefix(&self, i: usize, r: usize) -> f32 {
-        let rings = self.bins / self.angular.max(1);
+        let rings = self.rings;
         self.ring_groups[(i / 8) * 8 * (rings + 1) + 8 * r.min(rings) + i % 8]
     }
 
@@ -245,6 +247,7 @@ impl ShapeContextParams {
         out.stride = stride;
         out.bins = bins;
         out.angular = self.angular;
+        out.rings = self.radial;
         out.data.clear();
         out.data.resize(n * stride, 0.0);
         // Coordinates as two plain arrays (structure of arrays, so the pair loops vectorise).
@@ -395,7 +398,7 @@ impl ShapeContextParams {
             }
         }
         // Their rings' running sums, in ring order.
-        let rings = bins / a;
+        let rings = self.radial;
         out.ring_groups.clear();
         out.ring_groups.resize(n.div_ceil(8) * 8 * (rings + 1), 0.0);
         for (block, sums) in out

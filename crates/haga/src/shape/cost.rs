@@ -158,7 +158,10 @@ fn paper_cost_within_impl<S: pulp::Simd>(
     candidate: &Descriptors,
     limit: f64,
 ) -> f64 {
-    debug_assert_eq!(query.bins, candidate.bins);
+    debug_assert_eq!(
+        (query.bins, query.angular),
+        (candidate.bins, candidate.angular)
+    );
     let m = candidate.len;
     if m == 0 {
         return f64::INFINITY;
@@ -179,7 +182,9 @@ fn paper_cost_within_impl<S: pulp::Simd>(
         // χ² ≥ L1²/4, so L1 ≥ 2√best proves a candidate cannot beat the best.
         let mut l1_limit = f32::INFINITY;
         for step in 0..groups {
-            let g = (start / 8 + step) % groups;
+            // `start / 8 + step < 2 · groups`: one subtraction wraps it.
+            let g = start / 8 + step;
+            let g = if g >= groups { g - groups } else { g };
             // A division-free filter first: the L1 of the sector sums is at most the full
             // L1, so a group whose 8 sector L1s all reach `l1_limit` is skipped whole.
             if step > 0 {
@@ -280,15 +285,16 @@ struct SparseQuery<'a> {
     total: f32,
     /// Its mass in the rings inside the outermost.
     inner_mass: f32,
+    /// The number of rings.
+    rings: usize,
 }
 
 impl<'a> SparseQuery<'a> {
     /// Row `j` of `query`, or `None` if its histograms have more than 64 bins.
     #[inline(always)]
     fn new(query: &'a Descriptors, j: usize) -> Option<Self> {
-        let bins = query.bins;
-        let a = query.angular.max(1);
-        if bins > 64 || bins < a {
+        let (bins, a, rings) = (query.bins, query.angular, query.rings);
+        if bins > 64 || a == 0 || rings == 0 {
             return None;
         }
         let q = &query.row(j)[..bins];
@@ -298,7 +304,6 @@ impl<'a> SparseQuery<'a> {
         };
         // Only bits of real bins (a hand-edited index cannot send the kernel past the row).
         let mask = mask & (u64::MAX >> (64 - bins));
-        let rings = bins / a;
         let split = (rings - 1) * a;
         let low = (1u64 << split) - 1;
         Some(SparseQuery {
@@ -307,6 +312,7 @@ impl<'a> SparseQuery<'a> {
             inner: mask & low,
             total: query.ring_prefix(j, rings),
             inner_mass: query.ring_prefix(j, rings - 1),
+            rings,
         })
     }
 }
@@ -333,7 +339,7 @@ fn score_group_sparse<S: pulp::Simd>(
 ) -> Option<[f32; 8]> {
     let block = candidate.group(g);
     let sums = candidate.ring_group(g);
-    let rings = candidate.bins / candidate.angular.max(1);
+    let rings = row.rings;
     // H + G per lane, ∞ for the lanes past the last candidate.
     let mut both = [f32::INFINITY; 8];
     for (b, &h) in both
