@@ -9,7 +9,8 @@
 //! tilt, cmaes, noise, yaw, seed, flip, reinit, fuse (the passes' fusion threshold), dist
 //! (the fitness's camera distance in body heights, 0: orthographic), cells and iso (the
 //! outline grid and iso level), points (boundary points per shape, both sides; the paper: 100),
-//! tie (the tie margin between independent tracks; 0: the cheaper track alone), haga
+//! tie (the tie margin between independent tracks; 0: the cheaper track alone), twin (0: no
+//! whole-sequence twin check, `TrackParams::twin_pass`), haga
 //! (1: the initialisation's HAGA with the single-image settings, `HagaSettings::default()`),
 //! and `oracle=1` (restart every frame from the true pose: what the fitness allows locally),
 //! `oracle0=1` (start from the true pose on the first frame only: what the initialisation costs),
@@ -128,6 +129,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "fuse" => tp.fuse_deg = x,
             "fusetracks" => tp.fuse_tracks = x > 0.0,
             "tie" => tp.tie_margin = x,
+            "twin" => tp.twin_pass = x > 0.0,
             // haga=1: the initialisation's HAGA with the single-image settings (N = 30,
             // every k-means centre) instead of the tracker's (N = 10, one random centre).
             "haga" => {

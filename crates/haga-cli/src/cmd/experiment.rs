@@ -755,7 +755,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     let mut md = String::new();
     outln!(
         md,
-        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{} ({} pass{}{}, temporal prior {}{}), smoothed over σ = {:.2} / {:.2} frames (walking / running); walking model from {} (m = {}, {} training poses scanned), running model from {} (m = {}, {} scanned).{}\n",
+        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{} ({} pass{}{}, temporal prior {}{}){}, smoothed over σ = {:.2} / {:.2} frames (walking / running); walking model from {} (m = {}, {} training poses scanned), running model from {} (m = {}, {} scanned).{}\n",
         a.every,
         haga::mocap::CMU_FRAME_RATE / a.every as f64,
         a.noise,
@@ -795,6 +795,11 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         } else {
             String::new()
         },
+        if eff.twin_pass && !a.adapt {
+            ", then the twin check (a pass from the written track's depth twin, kept when its summed cost is lower by more than the tie margin)"
+        } else {
+            ""
+        },
         sigma_walk,
         sigma_run,
         trial_names(walk_trials),
@@ -811,7 +816,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     );
     outln!(
         md,
-        "| group | sequence | view | frames | μ_seq L/R (°) | μ_seq raw (°) | σ_seq (°) | MPJPE (mm) | frames/s | evals/frame | reinit | flips | turned | twin | floor (°) | mean pose (°) |{}",
+        "| group | sequence | view | frames | μ_seq L/R (°) | μ_seq raw (°) | σ_seq (°) | MPJPE (mm) | frames/s | evals/frame | reinit | flips | turned | twin | twin pass | floor (°) | mean pose (°) |{}",
         if a.adapt {
             " δ RMS (°) | δ error (°) | true δ RMS (°) | fit cost before → after |"
         } else {
@@ -820,7 +825,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     );
     outln!(
         md,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|{}",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|{}",
         if a.adapt { "---|---|---|---|" } else { "" }
     );
     let mut rows = Vec::new();
@@ -842,7 +847,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             let seq = render_view(&skel, &motion, a.every, yaw, a.noise)?;
             let obs = super::observe_masks(&seq.masks, &format!("{amc} view {yaw}° "))?;
             let (floor, mean_pose) = reference_errors(model, &seq.truth);
-            let mut per: Vec<[f64; 11]> = Vec::new();
+            let mut per: Vec<[f64; 12]> = Vec::new();
             let mut adaptations: Vec<haga::track::Adaptation> = Vec::new();
             // Per seed: δ RMS, δ error, true δ RMS, fit cost before, after.
             let mut offsets: Vec<[f64; 5]> = Vec::new();
@@ -911,6 +916,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                     f64::from(u8::from(tracked.turned)),
                     f64::from(u8::from(tracked.twin)),
                     tracked.relabelled as f64,
+                    f64::from(u8::from(tracked.twin_won)),
                 ]);
                 eprintln!(
                     "{stem} view {yaw}° seed {seed}: μ_seq {:.2}° L/R, {:.2}° raw, {fps:.1} frames/s",
@@ -920,6 +926,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             let col = |j: usize| per.iter().map(|r| r[j]).collect::<Vec<f64>>();
             let turned_starts = col(8).iter().sum::<f64>();
             let twin_starts = col(9).iter().sum::<f64>();
+            let twin_passes = col(11).iter().sum::<f64>();
             let mean = |j: usize| mean_std(&col(j)).0;
             let ocol = |j: usize| offsets.iter().map(|r| r[j]).collect::<Vec<f64>>();
             let omean = |j: usize| mean_std(&ocol(j)).0;
@@ -937,7 +944,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             };
             outln!(
                 md,
-                "| {group} | {stem} ({kind}) | {yaw}° | {} | {} | {} | {:.2} | {:.0} | {:.1} | {:.0} | {:.1} | {:.1} | {}/{} | {}/{} | {floor:.2} | {mean_pose:.2} |{adapt_cells}",
+                "| {group} | {stem} ({kind}) | {yaw}° | {} | {} | {} | {:.2} | {:.0} | {:.1} | {:.0} | {:.1} | {:.1} | {}/{} | {}/{} | {}/{} | {floor:.2} | {mean_pose:.2} |{adapt_cells}",
                 obs.len(),
                 pm(&col(0), 2),
                 pm(&col(1), 2),
@@ -950,6 +957,8 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 turned_starts,
                 per.len(),
                 twin_starts,
+                per.len(),
+                twin_passes,
                 per.len()
             );
             rows.push(json!({
@@ -958,7 +967,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 "mu_seq_lr_deg": mean_std(&col(0)), "mu_seq_deg": mean_std(&col(1)),
                 "sigma_seq_lr_deg": mean(2), "mpjpe_mm": mean(3), "frames_per_second": mean(4),
                 "evaluations_per_frame": mean(5), "reinitialisations": mean(6), "flips": mean(7),
-                "turned_starts": turned_starts, "twin_starts": twin_starts,
+                "turned_starts": turned_starts, "twin_starts": twin_starts, "twin_passes_won": twin_passes,
                 "relabelled_frames": mean(10),
                 "floor_deg": floor, "mean_pose_deg": mean_pose,
                 "per_seed": per.iter().map(|r| r.to_vec()).collect::<Vec<_>>(),
@@ -980,7 +989,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             "every": a.every, "noise": a.noise, "seeds": a.seeds, "views": views,
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": eff.temporal_prior,
             "passes": passes, "fuse_deg": fuse, "camera_distance": a.body.camera_distance, "body_part_scale": eff.init.fitness.outline.part_scale,
-            "turned_start": eff.turned_start, "twin_start": eff.twin_start, "tracks": tracks, "fuse_tracks": eff.fuse_tracks, "tie_margin": eff.tie_margin,
+            "turned_start": eff.turned_start, "twin_start": eff.twin_start, "tracks": tracks, "fuse_tracks": eff.fuse_tracks, "tie_margin": eff.tie_margin, "twin_pass": eff.twin_pass && !a.adapt,
             "smoothing_sigma_frames": {"walking": sigma_walk, "running": sigma_run}, "relabel_switch_deg": relabel, "init_budget": eff.init.budget,
             "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "scan_spacing_deg": eff.scan_spacing_deg, "flip_margin": super::track::margin_json(eff.flip_margin), "flip_frames": eff.flip_frames, "scan_poses": {"walking": scanned[0], "running": scanned[1]}, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,

@@ -171,6 +171,13 @@ pub struct SearchArgs {
     /// joint angles) is written instead of the cheapest (default 0.02; 0: the cheapest).
     #[arg(long, value_name = "FRACTION")]
     pub tie_margin: Option<f64>,
+    /// Once the tracks are combined, one more pass tracks the sequence from the depth twin
+    /// of the written track's first frame, and replaces it (with a backward pass of its own)
+    /// when its summed cost is lower by more than `--tie-margin`: the whole sequence judges
+    /// the twin, where the twin start sees ten frames (default on, `--paper` off; one pass
+    /// more, two when it wins).
+    #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
+    pub twin_pass: Option<bool>,
     /// Training poses are scored at the predicted heading every frame, so that a drifted
     /// track can jump back: the model's training frames' farthest points, until every
     /// training pose lies within this many degrees (Euclidean norm of the joint-angle
@@ -227,6 +234,7 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p.tracks = search.tracks.unwrap_or(p.tracks);
     p.fuse_tracks = search.fuse_tracks.unwrap_or(p.fuse_tracks);
     p.tie_margin = search.tie_margin.unwrap_or(p.tie_margin);
+    p.twin_pass = search.twin_pass.unwrap_or(p.twin_pass);
     p.scan_spacing_deg = search.scan_spacing.unwrap_or(p.scan_spacing_deg);
     p.flip_margin = search.flip_margin.unwrap_or(p.flip_margin);
     p.flip_frames = search.flip_frames.map_or(p.flip_frames, |k| k as usize);
@@ -327,6 +335,10 @@ pub struct Tracked {
     pub chosen_track: usize,
     /// Frames then fused with agreeing tracks ([`haga::track::MultiPass::track_fused`]).
     pub track_fused: usize,
+    /// The twin check's pass ([`haga::track::MultiPass::twin_pass`]).
+    pub twin_pass: Option<PassSummary>,
+    /// Whether it replaced the combined tracks ([`haga::track::MultiPass::twin_won`]).
+    pub twin_won: bool,
     /// Wall-clock seconds of the tracking (observations included).
     pub seconds: f64,
     /// Frames written as their depth twin by the left–right relabelling ([`finish_track`]).
@@ -368,7 +380,10 @@ pub fn track_observations(
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let tracks = params.tracks.max(1);
     let passes = params.passes.max(1) * tracks;
-    let bar = crate::progress::bar((count * passes) as u64, "tracking");
+    let bar = crate::progress::bar(
+        (count * (passes + usize::from(params.twin_pass))) as u64,
+        "tracking",
+    );
     let start = std::time::Instant::now();
     // Every independent track on its own random stream (track 0 on the seed's), all drawn
     // up front: the tracks then step through the frames side by side, in parallel, and give
@@ -379,7 +394,7 @@ pub fn track_observations(
         .collect();
     let mut kept: Vec<haga::shape::Observation> = Vec::new();
     let mut keep = |obs: haga::shape::Observation| {
-        if passes > 1 {
+        if passes > 1 || params.twin_pass {
             kept.push(obs);
         }
     };
@@ -447,8 +462,19 @@ pub fn track_observations(
         })
         .collect::<Result<Vec<_>, _>>()
         .context("tracking the further passes")?;
-    let multi = haga::track::combine_tracks(model, &params, &kept, runs)
+    let mut multi = haga::track::combine_tracks(model, &params, &kept, runs)
         .context("combining the independent tracks")?;
+    if params.twin_pass {
+        // On track 0's stream, as `track_passes` does; the bar grows by a pass when the twin
+        // wins and gets its own further passes.
+        multi = haga::track::twin_pass(model, &params, &kept, multi, &mut streams[0], |_| {
+            if bar.length().is_some_and(|l| bar.position() >= l) {
+                bar.inc_length(count as u64);
+            }
+            bar.inc(1);
+        })
+        .context("tracking the depth twin's pass")?;
+    }
     bar.finish_and_clear();
     Ok(Tracked {
         frames: multi.frames,
@@ -461,6 +487,8 @@ pub fn track_observations(
         track_roughness: multi.track_roughness,
         chosen_track: multi.chosen_track,
         track_fused: multi.track_fused,
+        twin_pass: multi.twin_pass,
+        twin_won: multi.twin_won,
         seconds: start.elapsed().as_secs_f64(),
         relabelled: 0,
     })
@@ -506,6 +534,8 @@ pub fn track_adapted_observations(
         track_roughness: Vec::new(),
         chosen_track: 0,
         track_fused: 0,
+        twin_pass: None,
+        twin_won: false,
         seconds: start.elapsed().as_secs_f64(),
         relabelled: 0,
     };
@@ -583,6 +613,10 @@ pub fn write_track_outputs(
         "track_roughness_deg": tracked.track_roughness,
         "chosen_track": tracked.chosen_track,
         "track_fused_frames": tracked.track_fused,
+        "twin_pass": tracked.twin_pass.as_ref().map(|p| json!({
+            "summed_cost": p.summed_cost, "evaluations": p.evaluations,
+        })),
+        "twin_won": tracked.twin_won,
         "relabelled_frames": tracked.relabelled,
     });
     if let (Some(s), Some(e)) = (summary.as_object_mut(), extra.as_object()) {
@@ -840,6 +874,18 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             text,
             "the first frame's depth twin tracked the first {} better, and went on (twin_start in summary.json)",
             super::counted(params.probe_len(tracked.frames.len()), "frame", "frames")
+        );
+    }
+    if let Some(p) = &tracked.twin_pass {
+        outln!(
+            text,
+            "twin check: a pass from the depth twin of the first frame summed {:.1}; {} (twin_won in summary.json)",
+            p.summed_cost,
+            if tracked.twin_won {
+                "lower than the tracks, so its track was written"
+            } else {
+                "no lower than the tracks, which were kept"
+            }
         );
     }
     outln!(

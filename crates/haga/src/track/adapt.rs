@@ -422,10 +422,12 @@ pub fn track_adapted<R: Rng + Send + ?Sized>(
     let mut steps = Vec::new();
     let mut model = subspace.clone();
     let last = if adapt.passes == 0 { n } else { window };
-    // Single passes and one track: the alternation re-tracks the sequence itself.
+    // Single passes and one track, no twin check: the alternation re-tracks the sequence
+    // itself.
     let single = TrackParams {
         passes: 1,
         tracks: 1,
+        twin_pass: false,
         ..track.clone()
     };
     let first = track_passes(&model, &single, &observations[..last], rng, tick)?;

@@ -208,6 +208,11 @@ pub struct TrackParams {
     /// whose kept pass's summed cost lies within this fraction of the lowest are tied, and
     /// the smoothest of them ([`roughness`]) is returned (0: the cheapest alone).
     pub tie_margin: f64,
+    /// The whole-sequence twin check (beyond the paper; [`twin_pass`]): once the tracks are
+    /// combined, one more pass tracks the sequence from the depth twin of the returned
+    /// track's first frame, and replaces it (with its own further passes) when its summed
+    /// cost is lower by more than `tie_margin`.
+    pub twin_pass: bool,
 }
 
 impl Default for TrackParams {
@@ -246,6 +251,7 @@ impl Default for TrackParams {
             tracks: 2,
             fuse_tracks: true,
             tie_margin: 0.02,
+            twin_pass: true,
         }
     }
 }
@@ -277,6 +283,7 @@ impl TrackParams {
             twin_start: false,
             tracks: 1,
             fuse_tracks: false,
+            twin_pass: false,
             reinit_factor: f64::INFINITY,
             flip_margin: f64::INFINITY,
             ..Self::default()
@@ -466,6 +473,12 @@ pub struct MultiPass {
     /// Frames whose state was then averaged with the other tracks that agree with it there
     /// ([`TrackParams::fuse_tracks`]).
     pub track_fused: usize,
+    /// The twin check's pass ([`twin_pass`]; `None` when it did not run: off, or a twin
+    /// heading within [`TWIN_PASS_MIN_YAW_DEG`] of the track's).
+    pub twin_pass: Option<PassSummary>,
+    /// Whether the twin check's track replaced the combined tracks: `frames`, `passes`,
+    /// `chosen` and `fused` are then its own.
+    pub twin_won: bool,
 }
 
 impl MultiPass {
@@ -535,13 +548,91 @@ pub fn track_passes<R: Rng + Send + ?Sized>(
         },
     );
     let tracks = std::iter::once(zero).chain(rest?.into_iter().map(Ok));
-    combine_tracks(
+    let combined = combine_tracks(
         subspace,
         params,
         observations,
         tracks.collect::<Result<_, _>>()?,
-    )
+    )?;
+    if !params.twin_pass {
+        return Ok(combined);
+    }
+    twin_pass(subspace, params, observations, combined, rng, progress)
 }
+
+/// The whole-sequence twin check of [`track_passes`] ([`TrackParams::twin_pass`]; beyond
+/// the paper), given the combined tracks: one forward pass from the depth twin of their
+/// first frame ([`Twins`]: the left–right mirrored pose turned to cast the same
+/// silhouette, projected onto the subspace), on `rng` after track 0 has drawn from it.
+/// When its summed cost is lower than the kept pass's by more than
+/// [`TrackParams::tie_margin`] (within it the fitness cannot tell the two apart, and the
+/// track already chosen stays), it becomes pass 0 of a new track
+/// ([`further_passes`]: its backward pass and fusion), which replaces the combined one;
+/// otherwise the combined track is returned as it was, its frames counting the pass's
+/// evaluations and time.
+///
+/// Why: the twin start ([`probe_hypotheses`]) and the per-frame flip test judge the twin
+/// over ten frames or one, where the evidence is a few per cent of the cost and noise can
+/// decide; a whole track in the twin's basin loses to the true basin by several per cent of
+/// the summed cost (07_02 at 45°, seed 3 of Table 4: both independent tracks in the twin's
+/// basin at 745 and 759, the twin pass at 695: 8.39° → 2.83°). The raw twins of the kept
+/// frames, without tracking, cost about half as much again as either basin (the mirrored
+/// pose's projection onto the subspace is a poorer pose), so they cannot serve as the
+/// test; the pass can. It costs one pass of evaluations (about 15 % with two tracks of two
+/// passes), two when it wins. `progress` is called once per frame of each pass it runs.
+///
+/// It runs only where the twin's heading lies at least [`TWIN_PASS_MIN_YAW_DEG`] from the
+/// track's. Seen from the side, the depth twin walks the same way (mirrored through the image
+/// plane) and casts nearly the same outline, so the two basins are one labelling apart,
+/// which [`sides`] resolves, and their summed costs differ by noise: on the side views where
+/// the pass had won without this rule (two of 24 two-subject runs, one of 90 held-out runs)
+/// every result got worse. At 45° the twin heads about 90° away from the track.
+pub fn twin_pass<R: Rng + ?Sized>(
+    subspace: &MotionSubspace,
+    params: &TrackParams,
+    observations: &[Observation],
+    mut combined: MultiPass,
+    rng: &mut R,
+    mut progress: impl FnMut(usize),
+) -> Result<MultiPass, EstimateError> {
+    let n = combined.frames.len().min(observations.len());
+    let Some(first) = combined.frames.first() else {
+        return Ok(combined);
+    };
+    let mut tracker = Tracker::new(subspace, params.clone())?;
+    let x = tracker.twin_state(&Tracker::state_of(&first.estimate));
+    if wrap_deg(x[0] - first.estimate.heading[0]).abs() < TWIN_PASS_MIN_YAW_DEG {
+        return Ok(combined);
+    }
+    tracker.set_state([x[0], x[1], x[2]], &x[3..]);
+    let mut out = Vec::with_capacity(n);
+    for (i, obs) in observations.iter().enumerate().take(n) {
+        out.push(tracker.step(obs, rng)?);
+        progress(i);
+    }
+    let summary = PassSummary::of(&out, false);
+    combined.twin_pass = Some(summary.clone());
+    if summary.summed_cost >= combined.kept_cost() * (1.0 - params.tie_margin) {
+        count_work(&mut combined.frames, std::slice::from_ref(&out));
+        return Ok(combined);
+    }
+    let mut won = further_passes(subspace, params, observations, out, rng, progress)?;
+    count_work(&mut won.frames, std::slice::from_ref(&combined.frames));
+    Ok(MultiPass {
+        frames: won.frames,
+        passes: won.passes,
+        chosen: won.chosen,
+        fused: won.fused,
+        track_fused: 0,
+        twin_pass: Some(summary),
+        twin_won: true,
+        ..combined
+    })
+}
+
+/// The least yaw between a track's first frame and its depth twin for which [`twin_pass`]
+/// runs (degrees; see there).
+pub const TWIN_PASS_MIN_YAW_DEG: f64 = 45.0;
 
 /// The seeds of the random streams of tracks 1 … `params.tracks − 1` ([`track_stream`]),
 /// drawn from `rng` before track 0 starts on it, so that every track's draws are fixed
@@ -663,6 +754,8 @@ pub fn further_passes<R: Rng + ?Sized>(
         track_roughness: vec![smooth],
         chosen_track: 0,
         track_fused: 0,
+        twin_pass: None,
+        twin_won: false,
     })
 }
 
@@ -1678,6 +1771,77 @@ mod tests {
             3 * single[0].estimate.evaluations
         );
         assert!(multi.iter().all(|f| f.estimate.cost.is_finite()));
+    }
+
+    #[test]
+    fn the_twin_pass_replaces_a_track_only_when_it_sums_lower_by_the_tie_margin() {
+        // At 45°, one pass from the true first pose and one from its depth twin, each with
+        // its backward pass, stand for combined tracks in either basin. The twin check must
+        // return the track it was given (its own work counted on the frames) unless its pass
+        // sums lower by more than the tie margin, and then return a cheaper track.
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let view = crate::render::silhouette::ViewParams {
+            yaw_deg: 45.0,
+            ..Default::default()
+        };
+        let (sub, obs, seq) = walk_sequence_at(&mut rng, 0..24, view);
+        let truth = &seq.truth_camera[0];
+        let mut x = crate::optim::pose::heading_of_root(truth.root_rotation).to_vec();
+        x.extend(sub.project(&truth.joints));
+        let p = TrackParams {
+            twin_pass: true,
+            ..quick_params()
+        };
+        let twin = Tracker::new(&sub, p.clone()).unwrap().twin_state(&x);
+        let mut won = 0;
+        for start in [&x, &twin] {
+            let mut r = rng.clone();
+            // Tracked without flips or the training-pose scan, so that a start in the twin's
+            // basin stays there.
+            let stay = TrackParams {
+                flip_margin: f64::INFINITY,
+                scan_spacing_deg: 0.0,
+                ..p.clone()
+            };
+            let mut t = Tracker::new(&sub, stay.clone()).unwrap();
+            t.set_state([start[0], start[1], start[2]], &start[3..]);
+            let first: Vec<FrameResult> = obs.iter().map(|o| t.step(o, &mut r).unwrap()).collect();
+            let combined = further_passes(&sub, &stay, &obs, first, &mut r, |_| {}).unwrap();
+            assert!(combined.twin_pass.is_none() && !combined.twin_won);
+            let calls = std::sync::atomic::AtomicUsize::new(0);
+            let checked = twin_pass(&sub, &p, &obs, combined.clone(), &mut r, |_| {
+                calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            })
+            .unwrap();
+            let pass = checked.twin_pass.clone().expect("the twin pass ran");
+            let evals = |m: &MultiPass| {
+                m.frames
+                    .iter()
+                    .map(|f| f.estimate.evaluations)
+                    .sum::<usize>()
+            };
+            let calls = calls.into_inner();
+            if checked.twin_won {
+                won += 1;
+                assert!(pass.summed_cost < combined.kept_cost() * (1.0 - p.tie_margin));
+                assert!(checked.kept_cost() <= pass.summed_cost);
+                assert_eq!(calls, obs.len() * p.passes);
+                assert!(evals(&checked) > evals(&combined) + pass.evaluations);
+            } else {
+                assert!(pass.summed_cost >= combined.kept_cost() * (1.0 - p.tie_margin));
+                assert_eq!(calls, obs.len());
+                let same = checked
+                    .frames
+                    .iter()
+                    .zip(&combined.frames)
+                    .all(|(a, b)| a.estimate.coords == b.estimate.coords);
+                assert!(same, "a losing twin pass changed the track");
+                assert_eq!(evals(&checked), evals(&combined) + pass.evaluations);
+            }
+        }
+        // From the twin's basin, the pass from its twin (the true basin) sums lower.
+        assert!(won >= 1, "the twin pass never won");
+        assert!(!TrackParams::paper().twin_pass);
     }
 
     #[test]
