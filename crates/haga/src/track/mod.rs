@@ -80,6 +80,11 @@
 //!   flip test rarely leaves it once the track has settled there. Over the probe frames the
 //!   summed cost often, not always, prefers the true basin (README, Tracking: 3.63° → 3.40°
 //!   over 90 held-out runs, paired: the same tracks with and without the twin start).
+//! * **Twin check** (`twin_pass`, default on; [`twin_pass`]): once the tracks are combined,
+//!   a pass from the depth twin of the written track's first frame replaces it when it sums
+//!   lower by more than `tie_margin` over the whole sequence, where the twin start sees ten
+//!   frames (session 24: 07_02 at 45°, seed 3 of Table 4, 8.39° → 2.66°); only where the
+//!   twin heads at least [`TWIN_PASS_MIN_YAW_DEG`] away from the track.
 //! * **Left–right flips**: each frame the depth twin of the estimate ([`Twins`]) is scored
 //!   too and taken only when its cost is lower by more than `flip_margin` (relative), so
 //!   temporal consistency wins ties, and (with `flip_frames` > 1) only once it has won on
@@ -585,8 +590,8 @@ pub fn track_passes<R: Rng + Send + ?Sized>(
 /// track's. Seen from the side, the depth twin walks the same way (mirrored through the image
 /// plane) and casts nearly the same outline, so the two basins are one labelling apart,
 /// which [`sides`] resolves, and their summed costs differ by noise: on the side views where
-/// the pass had won without this rule (two of 24 two-subject runs, one of 90 held-out runs)
-/// every result got worse. At 45° the twin heads about 90° away from the track.
+/// the pass had won without this rule (two of 24 two-subject runs, one of 90 held-out runs,
+/// one at noise 0) every result got worse. At 45° the twin heads about 90° away from the track.
 pub fn twin_pass<R: Rng + ?Sized>(
     subspace: &MotionSubspace,
     params: &TrackParams,
