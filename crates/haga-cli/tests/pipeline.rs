@@ -186,6 +186,17 @@ fn estimate_track_and_eval_work_end_to_end() {
     track(d, "frames", "bad", &["--fuse-tracks", "maybe"])
         .code(2)
         .stderr(predicate::str::contains("--fuse-tracks"));
+    // The twin check: recorded (its pass, or null where the twin heads the track's way, as in
+    // this side view); off on request, with the same tracks; a bad value is an error.
+    assert!(s["twin_won"].is_boolean());
+    assert!(s["twin_pass"].is_null() || s["twin_pass"]["summed_cost"].is_f64());
+    track(d, "frames", "nt", &probed("1", &["--twin-pass", "off"])).success();
+    assert_eq!(summary("nt")["twin_pass"], serde_json::Value::Null);
+    assert_eq!(summary("nt")["twin_won"], false);
+    assert_eq!(summary("nt")["track_costs"], s["track_costs"]);
+    track(d, "frames", "bad", &["--twin-pass", "twice"])
+        .code(2)
+        .stderr(predicate::str::contains("--twin-pass"));
     // The training-pose scan: on by default (its poses recorded), off at spacing 0, where
     // each frame costs that many evaluations fewer per pass.
     let scanned = s["scan_poses"].as_u64().unwrap();

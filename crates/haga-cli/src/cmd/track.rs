@@ -838,7 +838,12 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             .map_or("forward", PassSummary::direction);
         outln!(
             text,
-            "passes (summed cost): {}; kept the {kept} pass (chosen_pass {} in summary.json), fused with an agreeing pass on {} of {} frames",
+            "passes{} (summed cost): {}; kept the {kept} pass (chosen_pass {} in summary.json), fused with an agreeing pass on {} of {} frames",
+            if tracked.twin_won {
+                " of the twin check's track"
+            } else {
+                ""
+            },
             sums.join(", "),
             tracked.chosen,
             tracked.fused,
@@ -854,8 +859,13 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             .collect();
         outln!(
             text,
-            "independent tracks (summed cost of the kept pass): {}; wrote track {} (chosen_track {} in summary.json), fused with an agreeing track on {} of {} frames",
+            "independent tracks (summed cost of the kept pass): {}; {} track {} (chosen_track {} in summary.json), fused with an agreeing track on {} of {} frames",
             costs.join(", "),
+            if tracked.twin_won {
+                "the twin check replaced"
+            } else {
+                "wrote"
+            },
             tracked.chosen_track + 1,
             tracked.chosen_track,
             tracked.track_fused,
