@@ -174,8 +174,9 @@ pub struct SearchArgs {
     /// Once the tracks are combined, one more pass tracks the sequence from the depth twin
     /// of the written track's first frame, and replaces it (with a backward pass of its own)
     /// when its summed cost is lower by more than `--tie-margin`: the whole sequence judges
-    /// the twin, where the twin start sees ten frames (default on, `--paper` off; one pass
-    /// more, two when it wins).
+    /// the twin, where the twin start sees ten frames. It runs only where the twin heads at
+    /// least 45° away from the track, not in side views (default on, `--paper` off; one
+    /// pass more where it runs, two when it wins).
     #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
     pub twin_pass: Option<bool>,
     /// Training poses are scored at the predicted heading every frame, so that a drifted
