@@ -383,3 +383,62 @@ fn bench_track_prints_figures_and_checks_determinism() {
         ))
         .stdout(predicate::str::is_match("runs gave the same track +yes").unwrap());
 }
+
+#[test]
+fn table4_experiment_writes_its_rows_with_reference_rows_and_labelled_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t4");
+    let run = |only: &str| {
+        let mut c = haga();
+        c.args([
+            "experiment",
+            "table4",
+            "--only",
+            only,
+            "--views",
+            "45",
+            "--seeds",
+            "1",
+            "--every",
+            "8",
+            "--out",
+        ])
+        .arg(&out);
+        c.assert()
+    };
+    run("09_03")
+        .success()
+        .stdout(predicate::str::contains(
+            "| same subject | 09_03 (running) | 45° |",
+        ))
+        .stdout(predicate::str::contains("| twin pass |"));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("table4.json")).unwrap()).unwrap();
+    assert_eq!(v["twin_pass"], true);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 1);
+    let r = &rows[0];
+    let columns = r["per_seed_columns"].as_array().unwrap();
+    let seeds = r["per_seed"].as_array().unwrap();
+    assert_eq!(seeds.len(), 1);
+    let seed = seeds[0].as_array().unwrap();
+    assert_eq!(seed.len(), columns.len());
+    // The labels name the row's own figures.
+    for (k, key) in [(0, "mu_seq_lr_deg"), (1, "mu_seq_deg")] {
+        assert_eq!(columns[k], key);
+        assert_eq!(seed[k], r[key][0]);
+    }
+    assert_eq!(columns[columns.len() - 1], "twin_won");
+    // The tracker lands well inside its reference rows on its own subject.
+    let mu = r["mu_seq_lr_deg"][0].as_f64().unwrap();
+    let (floor, mean_pose) = (
+        r["floor_deg"].as_f64().unwrap(),
+        r["mean_pose_deg"].as_f64().unwrap(),
+    );
+    assert!(floor < mu && mu < mean_pose, "{floor} < {mu} < {mean_pose}");
+    assert!(out.join("table4.md").is_file());
+    // A sequence that is not in the table is an error.
+    run("07_01")
+        .code(2)
+        .stderr(predicate::str::contains("--only"));
+}

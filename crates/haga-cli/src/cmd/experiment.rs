@@ -175,6 +175,22 @@ fn true_offset(
     Ok(dofs.iter().map(|&k| mean[k] - model.mean[k]).collect())
 }
 
+/// What each entry of a Table 4 row's `per_seed` arrays in `table4.json` holds, in order.
+const PER_SEED_COLUMNS: [&str; 12] = [
+    "mu_seq_lr_deg",
+    "mu_seq_deg",
+    "sigma_seq_lr_deg",
+    "mpjpe_mm",
+    "frames_per_second",
+    "evaluations_per_frame",
+    "reinitialisations",
+    "flips",
+    "turned_start",
+    "twin_start",
+    "relabelled_frames",
+    "twin_won",
+];
+
 /// Runs `haga experiment`.
 pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     match args.which {
@@ -847,7 +863,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             let seq = render_view(&skel, &motion, a.every, yaw, a.noise)?;
             let obs = super::observe_masks(&seq.masks, &format!("{amc} view {yaw}° "))?;
             let (floor, mean_pose) = reference_errors(model, &seq.truth);
-            let mut per: Vec<[f64; 12]> = Vec::new();
+            let mut per: Vec<[f64; PER_SEED_COLUMNS.len()]> = Vec::new();
             let mut adaptations: Vec<haga::track::Adaptation> = Vec::new();
             // Per seed: δ RMS, δ error, true δ RMS, fit cost before, after.
             let mut offsets: Vec<[f64; 5]> = Vec::new();
@@ -971,6 +987,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                 "relabelled_frames": mean(10),
                 "floor_deg": floor, "mean_pose_deg": mean_pose,
                 "per_seed": per.iter().map(|r| r.to_vec()).collect::<Vec<_>>(),
+                "per_seed_columns": PER_SEED_COLUMNS,
                 "adaptation": (a.adapt).then(|| json!({
                     "offset_rms_deg": mean_std(&ocol(0)), "offset_error_rms_deg": mean_std(&ocol(1)),
                     "true_offset_rms_deg": omean(2), "fit_cost_before": omean(3), "fit_cost_after": omean(4),
