@@ -399,21 +399,12 @@ fn harmonic_sums<S: pulp::Simd>(
     simd: S,
     q: &[f32],
     block: &[f32],
-    mut mask: u64,
-    (mut va, mut vb): (S::f32s, S::f32s),
+    mask: u64,
+    acc: (S::f32s, S::f32s),
 ) -> (S::f32s, S::f32s) {
-    while mask != 0 {
-        let b = mask.trailing_zeros() as usize;
-        mask &= mask - 1;
-        va = simd.add_f32s(va, harmonic_term(simd, q[b], column(block, b)));
-        if mask == 0 {
-            break;
-        }
-        let b = mask.trailing_zeros() as usize;
-        mask &= mask - 1;
-        vb = simd.add_f32s(vb, harmonic_term(simd, q[b], column(block, b)));
-    }
-    (va, vb)
+    walk_bins(q, block, mask, acc, |a, q, c| {
+        simd.add_f32s(a, harmonic_term(simd, q, c))
+    })
 }
 
 /// [`harmonic_sums`] in plain code (the same operations in the same order).
@@ -421,24 +412,37 @@ fn harmonic_sums<S: pulp::Simd>(
 fn harmonic_sums_plain(
     q: &[f32],
     block: &[f32],
-    mut mask: u64,
-    (mut va, mut vb): ([f32; 8], [f32; 8]),
+    mask: u64,
+    acc: ([f32; 8], [f32; 8]),
 ) -> ([f32; 8], [f32; 8]) {
-    let add = |acc: &mut [f32; 8], q: f32, c: &[f32; 8]| {
-        for (a, &c) in acc.iter_mut().zip(c) {
+    walk_bins(q, block, mask, acc, |mut a, q, c| {
+        for (a, &c) in a.iter_mut().zip(c) {
             *a += q * c / (q + c);
         }
-    };
+        a
+    })
+}
+
+/// The bins in `mask`, in increasing order, each given to `add` with its query value and
+/// its 8 candidate values, alternately into the first and the second accumulator.
+#[inline(always)]
+fn walk_bins<A>(
+    q: &[f32],
+    block: &[f32],
+    mut mask: u64,
+    (mut va, mut vb): (A, A),
+    mut add: impl FnMut(A, f32, &[f32; 8]) -> A,
+) -> (A, A) {
     while mask != 0 {
         let b = mask.trailing_zeros() as usize;
         mask &= mask - 1;
-        add(&mut va, q[b], column(block, b));
+        va = add(va, q[b], column(block, b));
         if mask == 0 {
             break;
         }
         let b = mask.trailing_zeros() as usize;
         mask &= mask - 1;
-        add(&mut vb, q[b], column(block, b));
+        vb = add(vb, q[b], column(block, b));
     }
     (va, vb)
 }

@@ -610,15 +610,11 @@ pub fn twin_pass<R: Rng + ?Sized>(
         return Ok(combined);
     }
     tracker.set_state([x[0], x[1], x[2]], &x[3..]);
-    let mut out = Vec::with_capacity(n);
-    for (i, obs) in observations.iter().enumerate().take(n) {
-        out.push(tracker.step(obs, rng)?);
-        progress(i);
-    }
+    let out = run_pass(&mut tracker, &observations[..n], false, rng, &mut progress)?;
     let summary = PassSummary::of(&out, false);
-    combined.twin_pass = Some(summary.clone());
     if summary.summed_cost >= combined.kept_cost() * (1.0 - params.tie_margin) {
         count_work(&mut combined.frames, std::slice::from_ref(&out));
+        combined.twin_pass = Some(summary);
         return Ok(combined);
     }
     let mut won = further_passes(subspace, params, observations, out, rng, progress)?;
@@ -715,24 +711,14 @@ pub fn further_passes<R: Rng + ?Sized>(
             break;
         };
         let mut tracker = Tracker::new(subspace, params.clone())?;
-        tracker.set_reversed(reversed);
         tracker.set_state(from.estimate.heading, &from.estimate.coords);
-        let mut out = Vec::with_capacity(n);
-        for step in 0..n {
-            let i = if reversed { n - 1 - step } else { step };
-            out.push(tracker.step(&observations[i], rng)?);
-            progress(i);
-        }
-        if reversed {
-            out.reverse();
-            // A jump (re-initialisation, flip) on frame i of a backward pass separates it from
-            // frame i + 1; in time order the new segment starts at i + 1, where the smoother
-            // looks for the flags.
-            let flags: Vec<(bool, bool)> = out.iter().map(|f| (f.reinit, f.flipped)).collect();
-            for (i, f) in out.iter_mut().enumerate() {
-                (f.reinit, f.flipped) = i.checked_sub(1).map_or((false, false), |j| flags[j]);
-            }
-        }
+        let out = run_pass(
+            &mut tracker,
+            &observations[..n],
+            reversed,
+            rng,
+            &mut progress,
+        )?;
         runs.push(out);
     }
     let passes: Vec<PassSummary> = runs
@@ -762,6 +748,36 @@ pub fn further_passes<R: Rng + ?Sized>(
         twin_pass: None,
         twin_won: false,
     })
+}
+
+/// One pass of `tracker` (its state set) over `observations`, backwards when `reversed`;
+/// the frames in time order, `progress` called with each frame's index as it is tracked.
+fn run_pass<R: Rng + ?Sized>(
+    tracker: &mut Tracker,
+    observations: &[Observation],
+    reversed: bool,
+    rng: &mut R,
+    progress: &mut impl FnMut(usize),
+) -> Result<Vec<FrameResult>, EstimateError> {
+    let n = observations.len();
+    tracker.set_reversed(reversed);
+    let mut out = Vec::with_capacity(n);
+    for step in 0..n {
+        let i = if reversed { n - 1 - step } else { step };
+        out.push(tracker.step(&observations[i], rng)?);
+        progress(i);
+    }
+    if reversed {
+        out.reverse();
+        // A jump (re-initialisation, flip) on frame i of a backward pass separates it from
+        // frame i + 1; in time order the new segment starts at i + 1, where the smoother
+        // looks for the flags.
+        let flags: Vec<(bool, bool)> = out.iter().map(|f| (f.reinit, f.flipped)).collect();
+        for (i, f) in out.iter_mut().enumerate() {
+            (f.reinit, f.flipped) = i.checked_sub(1).map_or((false, false), |j| flags[j]);
+        }
+    }
+    Ok(out)
 }
 
 /// The last step of [`track_passes`]: of the independent `tracks` (each a whole
@@ -1742,6 +1758,23 @@ mod tests {
         (sub, obs, seq)
     }
 
+    /// [`walk_sequence_at`] at a 45° view, with the tracker state of the true first pose
+    /// (its heading and its projection onto the subspace).
+    fn walk_at_45_with_true_start(
+        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+        frames: std::ops::Range<usize>,
+    ) -> (MotionSubspace, Vec<Observation>, Vec<f64>) {
+        let view = crate::render::silhouette::ViewParams {
+            yaw_deg: 45.0,
+            ..Default::default()
+        };
+        let (sub, obs, seq) = walk_sequence_at(rng, frames, view);
+        let truth = &seq.truth_camera[0];
+        let mut x = crate::optim::pose::heading_of_root(truth.root_rotation).to_vec();
+        x.extend(sub.project(&truth.joints));
+        (sub, obs, x)
+    }
+
     /// The default tracker with a small initialisation (200 evaluations, one restart) and
     /// one track (the independent tracks have their own test).
     fn quick_params() -> TrackParams {
@@ -1785,14 +1818,7 @@ mod tests {
         // return the track it was given (its own work counted on the frames) unless its pass
         // sums lower by more than the tie margin, and then return a cheaper track.
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
-        let view = crate::render::silhouette::ViewParams {
-            yaw_deg: 45.0,
-            ..Default::default()
-        };
-        let (sub, obs, seq) = walk_sequence_at(&mut rng, 0..24, view);
-        let truth = &seq.truth_camera[0];
-        let mut x = crate::optim::pose::heading_of_root(truth.root_rotation).to_vec();
-        x.extend(sub.project(&truth.joints));
+        let (sub, obs, x) = walk_at_45_with_true_start(&mut rng, 0..24);
         let p = TrackParams {
             twin_pass: true,
             ..quick_params()
@@ -1857,15 +1883,7 @@ mod tests {
         // it is the start's); the mechanism must keep the cheaper, leave a probe it loses
         // bit-identical to one without it, and count its work.
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
-        let view = crate::render::silhouette::ViewParams {
-            yaw_deg: 45.0,
-            ..Default::default()
-        };
-        let (sub, obs, seq) = walk_sequence_at(&mut rng, 0..40, view);
-        let truth = &seq.truth_camera[0];
-        let h = crate::optim::pose::heading_of_root(truth.root_rotation);
-        let mut x = h.to_vec();
-        x.extend(sub.project(&truth.joints));
+        let (sub, obs, x) = walk_at_45_with_true_start(&mut rng, 0..40);
         let with = TrackParams {
             turned_start: false,
             twin_start: true,
@@ -1886,7 +1904,7 @@ mod tests {
             (p, own)
         };
         let probe_twin = Tracker::new(&sub, with.clone()).unwrap().twin_state(&x);
-        let off = wrap_deg(probe_twin[0] - h[0]).abs();
+        let off = wrap_deg(probe_twin[0] - x[0]).abs();
         assert!(off > 45.0, "the twin is only {off:.1}° off in yaw");
         for start in [&probe_twin, &x] {
             let (a, own) = run(&without, start);
