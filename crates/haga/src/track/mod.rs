@@ -580,7 +580,7 @@ pub fn track_passes<R: Rng + Send + ?Sized>(
 /// over ten frames or one, where the evidence is a few per cent of the cost and noise can
 /// decide; a whole track in the twin's basin loses to the true basin by several per cent of
 /// the summed cost (07_02 at 45°, seed 3 of Table 4: both independent tracks in the twin's
-/// basin at 745 and 759, the twin pass at 695: 8.39° → 2.83°). The raw twins of the kept
+/// basin at 745 and 759, the twin pass at 693: 8.39° → 2.66°). The raw twins of the kept
 /// frames, without tracking, cost about half as much again as either basin (the mirrored
 /// pose's projection onto the subspace is a poorer pose), so they cannot serve as the
 /// test; the pass can. It costs one pass of evaluations (about 15 % with two tracks of two
