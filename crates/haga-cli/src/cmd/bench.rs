@@ -447,16 +447,16 @@ fn track(ctx: &Context, a: &TrackArgs) -> Result<Outcome> {
             )
         })?;
         match &reference {
-            None => reference = Some(tracked.frames.clone()),
+            None => reference = Some(tracked.run.frames.clone()),
             Some(r) => {
                 identical &= r
                     .iter()
-                    .zip(&tracked.frames)
+                    .zip(&tracked.run.frames)
                     .all(|(a, b)| a.estimate.coords == b.estimate.coords);
             }
         }
         if best.as_ref().is_none_or(|b| tracked.seconds < b.0) {
-            best = Some((tracked.seconds, observing.as_secs_f64(), tracked.frames));
+            best = Some((tracked.seconds, observing.as_secs_f64(), tracked.run.frames));
         }
     }
     let Some((seconds, observing, frames)) = best else {

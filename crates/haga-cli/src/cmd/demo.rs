@@ -174,7 +174,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         &model,
         &params,
         &sources,
-        &tracked.frames,
+        &tracked.run.frames,
     )?;
     write_track_outputs(
         &track_dir,

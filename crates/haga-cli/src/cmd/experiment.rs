@@ -929,10 +929,10 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                     evals,
                     reinit as f64,
                     flips as f64,
-                    f64::from(u8::from(tracked.turned)),
-                    f64::from(u8::from(tracked.twin)),
+                    f64::from(u8::from(tracked.run.turned)),
+                    f64::from(u8::from(tracked.run.twin)),
                     tracked.relabelled as f64,
-                    f64::from(u8::from(tracked.twin_won)),
+                    f64::from(u8::from(tracked.run.twin_won)),
                 ]);
                 eprintln!(
                     "{stem} view {yaw}° seed {seed}: μ_seq {:.2}° L/R, {:.2}° raw, {fps:.1} frames/s",

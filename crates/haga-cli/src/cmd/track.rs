@@ -10,7 +10,8 @@ use haga::render::overlay::pose_overlay;
 use haga::render::{OutlineBuffers, OutlineModel};
 use haga::subspace::MotionSubspace;
 use haga::track::{
-    AdaptDofs, AdaptParams, Adaptation, FrameResult, PassSummary, TrackParams, probe_hypotheses,
+    AdaptDofs, AdaptParams, Adaptation, FrameResult, MultiPass, PassSummary, TrackParams,
+    probe_hypotheses,
 };
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -279,11 +280,11 @@ pub fn finish_track(
     sigma: f64,
     relabel: Option<f64>,
 ) -> Result<()> {
-    haga::track::smooth_track(model, &mut tracked.frames, sigma);
+    haga::track::smooth_track(model, &mut tracked.run.frames, sigma);
     if let Some(switch) = relabel {
         let twins = haga::estimate::Twins::new(&model.skeleton)
             .context("the model's skeleton has no left–right pairs to relabel")?;
-        tracked.relabelled = haga::track::consistent_sides(&twins, &mut tracked.frames, switch);
+        tracked.relabelled = haga::track::consistent_sides(&twins, &mut tracked.run.frames, switch);
     }
     Ok(())
 }
@@ -314,32 +315,9 @@ fn csv_row(frame: usize, r: &FrameResult) -> String {
 /// What a tracked sequence produced.
 #[derive(Debug)]
 pub struct Tracked {
-    /// Per-frame results.
-    pub frames: Vec<FrameResult>,
-    /// The tracking passes (one for the paper's tracker and for posture adaptation).
-    pub passes: Vec<PassSummary>,
-    /// Which of them was kept.
-    pub chosen: usize,
-    /// Frames fused with agreeing passes ([`haga::track::MultiPass::fused`]).
-    pub fused: usize,
-    /// Whether the first frame's estimate turned by 180° won the probe
-    /// ([`haga::track::Probe::turned`]).
-    pub turned: bool,
-    /// Whether the first frame's depth twin won the probe ([`haga::track::Probe::twin`]).
-    pub twin: bool,
-    /// The summed cost of each independent track's kept pass
-    /// ([`haga::track::MultiPass::track_costs`]).
-    pub track_costs: Vec<f64>,
-    /// The roughness of each ([`haga::track::MultiPass::track_roughness`]).
-    pub track_roughness: Vec<f64>,
-    /// Which of them was written.
-    pub chosen_track: usize,
-    /// Frames then fused with agreeing tracks ([`haga::track::MultiPass::track_fused`]).
-    pub track_fused: usize,
-    /// The twin check's pass ([`haga::track::MultiPass::twin_pass`]).
-    pub twin_pass: Option<PassSummary>,
-    /// Whether it replaced the combined tracks ([`haga::track::MultiPass::twin_won`]).
-    pub twin_won: bool,
+    /// The tracker's result: the frames (smoothed and relabelled by [`finish_track`]), the
+    /// passes and tracks run and which were kept (one pass for posture adaptation).
+    pub run: MultiPass,
     /// Wall-clock seconds of the tracking (observations included).
     pub seconds: f64,
     /// Frames written as their depth twin by the left–right relabelling ([`finish_track`]).
@@ -350,7 +328,7 @@ impl Tracked {
     /// The estimates as a motion.
     pub fn motion(&self, frame_rate: f64) -> Motion {
         Motion {
-            frames: self.frames.iter().map(|r| r.estimate.pose()).collect(),
+            frames: self.run.frames.iter().map(|r| r.estimate.pose()).collect(),
             frame_rate,
         }
     }
@@ -358,10 +336,10 @@ impl Tracked {
     /// Frames per second, evaluations per frame, re-initialisations (after the first frame),
     /// flips.
     pub fn figures(&self) -> (f64, f64, usize, usize) {
-        let n = self.frames.len().max(1) as f64;
-        let evals: usize = self.frames.iter().map(|r| r.estimate.evaluations).sum();
-        let reinit = self.frames.iter().skip(1).filter(|r| r.reinit).count();
-        let flips = self.frames.iter().filter(|r| r.flipped).count();
+        let n = self.run.frames.len().max(1) as f64;
+        let evals: usize = self.run.frames.iter().map(|r| r.estimate.evaluations).sum();
+        let reinit = self.run.frames.iter().skip(1).filter(|r| r.reinit).count();
+        let flips = self.run.frames.iter().filter(|r| r.flipped).count();
         (n / self.seconds.max(1e-9), evals as f64 / n, reinit, flips)
     }
 }
@@ -478,18 +456,7 @@ pub fn track_observations(
     }
     bar.finish_and_clear();
     Ok(Tracked {
-        frames: multi.frames,
-        passes: multi.passes,
-        chosen: multi.chosen,
-        fused: multi.fused,
-        turned: multi.turned,
-        twin: multi.twin,
-        track_costs: multi.track_costs,
-        track_roughness: multi.track_roughness,
-        chosen_track: multi.chosen_track,
-        track_fused: multi.track_fused,
-        twin_pass: multi.twin_pass,
-        twin_won: multi.twin_won,
+        run: multi,
         seconds: start.elapsed().as_secs_f64(),
         relabelled: 0,
     })
@@ -525,18 +492,20 @@ pub fn track_adapted_observations(
             .context("tracking with adaptation")?;
     bar.finish_and_clear();
     let tracked = Tracked {
-        passes: vec![PassSummary::of(&r.frames, false)],
-        frames: r.frames,
-        chosen: 0,
-        fused: 0,
-        turned: r.turned,
-        twin: r.twin,
-        track_costs: Vec::new(),
-        track_roughness: Vec::new(),
-        chosen_track: 0,
-        track_fused: 0,
-        twin_pass: None,
-        twin_won: false,
+        run: MultiPass {
+            passes: vec![PassSummary::of(&r.frames, false)],
+            frames: r.frames,
+            chosen: 0,
+            fused: 0,
+            turned: r.turned,
+            twin: r.twin,
+            track_costs: Vec::new(),
+            track_roughness: Vec::new(),
+            chosen_track: 0,
+            track_fused: 0,
+            twin_pass: None,
+            twin_won: false,
+        },
         seconds: start.elapsed().as_secs_f64(),
         relabelled: 0,
     };
@@ -587,13 +556,13 @@ pub fn write_track_outputs(
         csv.push_str(&format!(",x{k}"));
     }
     csv.push_str(",reinit,flipped,mirrored\n");
-    for (i, r) in tracked.frames.iter().enumerate() {
+    for (i, r) in tracked.run.frames.iter().enumerate() {
         csv.push_str(&csv_row(i + 1, r));
     }
     write_output(&out.join("track.csv"), csv.as_bytes())?;
     let (fps, evals, reinit, flips) = tracked.figures();
     let mut summary = json!({
-        "frames": tracked.frames.len(),
+        "frames": tracked.run.frames.len(),
         "frames_per_second": fps,
         "evaluations_per_frame": evals,
         "reinitialisations": reinit,
@@ -601,23 +570,23 @@ pub fn write_track_outputs(
         "seconds": tracked.seconds,
         "frame_rate_hz": frame_rate,
         "threads": rayon::current_num_threads(),
-        "passes": tracked.passes.iter().map(|p| json!({
+        "passes": tracked.run.passes.iter().map(|p| json!({
             "direction": p.direction(),
             "summed_cost": p.summed_cost, "evaluations": p.evaluations,
         })).collect::<Vec<_>>(),
-        "chosen_pass": tracked.chosen,
-        "fused_frames": tracked.fused,
-        "turned_start": tracked.turned,
-        "twin_start": tracked.twin,
-        "tracks": tracked.track_costs.len().max(1),
-        "track_costs": tracked.track_costs,
-        "track_roughness_deg": tracked.track_roughness,
-        "chosen_track": tracked.chosen_track,
-        "track_fused_frames": tracked.track_fused,
-        "twin_pass": tracked.twin_pass.as_ref().map(|p| json!({
+        "chosen_pass": tracked.run.chosen,
+        "fused_frames": tracked.run.fused,
+        "turned_start": tracked.run.turned,
+        "twin_start": tracked.run.twin,
+        "tracks": tracked.run.track_costs.len().max(1),
+        "track_costs": tracked.run.track_costs,
+        "track_roughness_deg": tracked.run.track_roughness,
+        "chosen_track": tracked.run.chosen_track,
+        "track_fused_frames": tracked.run.track_fused,
+        "twin_pass": tracked.run.twin_pass.as_ref().map(|p| json!({
             "summed_cost": p.summed_cost, "evaluations": p.evaluations,
         })),
-        "twin_won": tracked.twin_won,
+        "twin_won": tracked.run.twin_won,
         "relabelled_frames": tracked.relabelled,
     });
     if let (Some(s), Some(e)) = (summary.as_object_mut(), extra.as_object()) {
@@ -806,7 +775,13 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     };
     finish_track(&used_model, &mut tracked, sigma, relabel)?;
     if want_overlays {
-        write_overlays(&overlays, &used_model, &params, &sources, &tracked.frames)?;
+        write_overlays(
+            &overlays,
+            &used_model,
+            &params,
+            &sources,
+            &tracked.run.frames,
+        )?;
     }
     write_track_outputs(&args.out, &model, &tracked, fps, extra)?;
     let (fps_done, evals, reinit, flips) = tracked.figures();
@@ -814,7 +789,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     outln!(
         text,
         "tracked {}: {:.1} frames per second, {:.0} evaluations per frame, {}, {}",
-        super::counted(tracked.frames.len(), "frame", "frames"),
+        super::counted(tracked.run.frames.len(), "frame", "frames"),
         fps_done,
         evals,
         super::counted(reinit, "re-initialisation", "re-initialisations"),
@@ -827,72 +802,83 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             super::counted(tracked.relabelled, "frame", "frames")
         );
     }
-    if tracked.passes.len() > 1 {
+    if tracked.run.passes.len() > 1 {
         let sums: Vec<String> = tracked
+            .run
             .passes
             .iter()
             .map(|p| format!("{} {:.1}", p.direction(), p.summed_cost))
             .collect();
         let kept = tracked
+            .run
             .passes
-            .get(tracked.chosen)
+            .get(tracked.run.chosen)
             .map_or("forward", PassSummary::direction);
         outln!(
             text,
             "passes{} (summed cost): {}; kept the {kept} pass (chosen_pass {} in summary.json), fused with an agreeing pass on {} of {} frames",
-            if tracked.twin_won {
+            if tracked.run.twin_won {
                 " of the twin check's track"
             } else {
                 ""
             },
             sums.join(", "),
-            tracked.chosen,
-            tracked.fused,
-            tracked.frames.len()
+            tracked.run.chosen,
+            tracked.run.fused,
+            tracked.run.frames.len()
         );
     }
-    if tracked.track_costs.len() > 1 {
+    if tracked.run.track_costs.len() > 1 {
         let costs: Vec<String> = tracked
+            .run
             .track_costs
             .iter()
-            .zip(&tracked.track_roughness)
+            .zip(&tracked.run.track_roughness)
             .map(|(c, r)| format!("{c:.1} (roughness {r:.2}°)"))
             .collect();
         outln!(
             text,
             "independent tracks (summed cost of the kept pass): {}; {} track {} (chosen_track {} in summary.json), fused with an agreeing track on {} of {} frames",
             costs.join(", "),
-            if tracked.twin_won {
+            if tracked.run.twin_won {
                 "the twin check replaced"
             } else {
                 "wrote"
             },
-            tracked.chosen_track + 1,
-            tracked.chosen_track,
-            tracked.track_fused,
-            tracked.frames.len()
+            tracked.run.chosen_track + 1,
+            tracked.run.chosen_track,
+            tracked.run.track_fused,
+            tracked.run.frames.len()
         );
     }
-    if tracked.turned {
+    if tracked.run.turned {
         outln!(
             text,
             "the first frame's estimate turned by 180° tracked the first {} better, and went on (turned_start in summary.json)",
-            super::counted(params.probe_len(tracked.frames.len()), "frame", "frames")
+            super::counted(
+                params.probe_len(tracked.run.frames.len()),
+                "frame",
+                "frames"
+            )
         );
     }
-    if tracked.twin {
+    if tracked.run.twin {
         outln!(
             text,
             "the first frame's depth twin tracked the first {} better, and went on (twin_start in summary.json)",
-            super::counted(params.probe_len(tracked.frames.len()), "frame", "frames")
+            super::counted(
+                params.probe_len(tracked.run.frames.len()),
+                "frame",
+                "frames"
+            )
         );
     }
-    if let Some(p) = &tracked.twin_pass {
+    if let Some(p) = &tracked.run.twin_pass {
         outln!(
             text,
             "twin check: a pass from the depth twin of the first frame summed {:.1}; {} (twin_won in summary.json)",
             p.summed_cost,
-            if tracked.twin_won {
+            if tracked.run.twin_won {
                 "lower than the tracks, so its track was written"
             } else {
                 "no lower than the tracks, which were kept"
