@@ -299,6 +299,10 @@ impl ShapeContextParams {
             let codes = &mut out.codes32;
             codes.clear();
             codes.resize(n, 0);
+            // Point i's own counts: four interleaved copies of its histogram (below), cleared
+            // as they are summed into its row, so the next point finds them zero (one clear
+            // of 1 KB per point otherwise, 100 KB per 100 points).
+            let mut own = [[0f32; 64]; 4];
             for i in 0..n {
                 let m = n - i - 1;
                 let row = &mut codes[..m];
@@ -314,15 +318,16 @@ impl ShapeContextParams {
                 // Neighbouring boundary points mostly fall in the same bin of point i, so
                 // its own counts go to four interleaved copies (no chain of increments of
                 // one memory cell), summed into the row afterwards.
-                let mut own = [[0f32; 64]; 4];
                 for (j, &code) in (i + 1..n).zip(row.iter()) {
                     let code = code as usize & 63;
                     own[j & 3][code] += 1.0;
                     data[j * stride + usize::from(OPPOSITE_PAPER[code])] += 1.0;
                 }
                 let row_i = &mut data[i * stride..i * stride + 64];
-                for (k, v) in row_i.iter_mut().enumerate() {
-                    *v += (own[0][k] + own[1][k]) + (own[2][k] + own[3][k]);
+                let [o0, o1, o2, o3] = &mut own;
+                for ((((v, a), b), c), d) in row_i.iter_mut().zip(o0).zip(o1).zip(o2).zip(o3) {
+                    *v += (*a + *b) + (*c + *d);
+                    (*a, *b, *c, *d) = (0.0, 0.0, 0.0, 0.0);
                 }
             }
             // The discard bin.
@@ -378,8 +383,11 @@ impl ShapeContextParams {
             }
             let sec = &mut out.sectors[i * SECTOR_STRIDE..(i + 1) * SECTOR_STRIDE];
             for ring in row[..bins].chunks_exact(a) {
-                for (b, &v) in ring.iter().enumerate() {
-                    sec[b % SECTOR_STRIDE] += v;
+                // Sectors beyond 16 fold in modulo 16 (the bound stays valid).
+                for part in ring.chunks(SECTOR_STRIDE) {
+                    for (s, &v) in sec.iter_mut().zip(part) {
+                        *s += v;
+                    }
                 }
             }
             for (b, &v) in sec[..sb].iter().enumerate() {
@@ -388,12 +396,15 @@ impl ShapeContextParams {
         }
         // The bin-major groups of 8, written in order: bin b of the group's 8 histograms
         // (the last group's missing lanes stay zero).
-        for (g, block) in out.groups.chunks_exact_mut(8 * bins).enumerate() {
-            let rows = &out.data[8 * g * stride..];
-            let lanes = (n - 8 * g).min(8);
-            for (b, bin) in block.chunks_exact_mut(8).enumerate() {
-                for (k, v) in bin.iter_mut().enumerate().take(lanes) {
-                    *v = rows[k * stride + b];
+        for (block, rows) in out
+            .groups
+            .chunks_exact_mut(8 * bins)
+            .zip(out.data.chunks(8 * stride))
+        {
+            // Lane by lane: each histogram read in order, its bins written 8 floats apart.
+            for (k, row) in rows.chunks_exact(stride).enumerate() {
+                for (bin, &v) in block.chunks_exact_mut(8).zip(&row[..bins]) {
+                    bin[k & 7] = v;
                 }
             }
         }

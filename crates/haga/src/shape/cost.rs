@@ -26,8 +26,18 @@
 //! (multiply, add, divide, add) instead of six, on a third of the bins, with the totals
 //! precomputed ([`Descriptors::ring_groups`]). It rounds differently from the direct sum: an
 //! identical pair gives a few 1e-8 instead of 0 (clamped at 0 from below). The bound after
-//! the outermost ring: each unscored term `qc/(q + c) ≤ min(q, c)`, so the inner rings add
-//! at most `min(G_inner, H_inner)` to the sum.
+//! the outermost ring: the harmonic term `h(q, c) = qc/(q + c)` is concave and homogeneous
+//! of degree 1, so it is superadditive (`h(a + b) ≥ h(a) + h(b)`: merging bins raises it)
+//! and grows with `c`; the inner rings' terms therefore sum to at most `h(G_inner,
+//! H_inner)`, the two histograms' inner masses. Until session 25 the bound used
+//! `min(G_inner, H_inner)` (each term `h ≤ min(q, c)`), loose by up to 2× where the two
+//! histograms agree: it dropped 0.2 of the ~515 groups scored per evaluation on `haga bench
+//! fitness`'s pairs, the harmonic bound drops 54, and the bins scored fall from about
+//! 11,100 to 10,100 per evaluation. Scoring the two outermost rings before the bound would
+//! leave 8,360 (−25 %), but it adds the terms in another order, so Eq. (3) would round
+//! differently and every track would change (held-out runs: 66 of 90 changed, 3.224° →
+//! 3.273°, +0.05 ± 0.06°, i.e. noise); that is not taken, for one more per cent of a full
+//! evaluation (`FIRST_RINGS`).
 //!
 //! On `haga bench fitness`'s pairs a row scores about 5 of the 13 groups. History: a
 //! per-candidate cascade (sector χ², full L1, then χ² with its own early exit) did fewer
@@ -207,6 +217,11 @@ fn paper_cost_within_impl<S: pulp::Simd>(
             let Some(sums) = scored else {
                 continue;
             };
+            // Lanes past `lanes` are ∞, so the smallest of all 8 is the group's best; most
+            // scored groups do not beat the row's best, and then need no lane-by-lane look.
+            if 0.5 * sums.iter().fold(f32::INFINITY, |a, &b| a.min(b)) >= best {
+                continue;
+            }
             for (k, &sum) in sums.iter().enumerate().take(lanes) {
                 let v = 0.5 * sum;
                 if v < best {
@@ -272,18 +287,25 @@ fn score_group_dense(
     Some(sums)
 }
 
+/// How many of the outermost rings [`score_group_sparse`] scores before its bound. One keeps
+/// the order in which the terms are added, and so every cost, as it was before the bound was
+/// tightened; two left the fewest bins to score on `haga bench fitness`'s pairs (one: 10,100
+/// per evaluation, two: 8,360, three: 8,910; session 25), but changes the rounding (module
+/// documentation).
+const FIRST_RINGS: usize = 1;
+
 /// A query row's data for [`score_group_sparse`].
 #[derive(Clone, Copy)]
 struct SparseQuery<'a> {
     /// The histogram.
     q: &'a [f32],
-    /// Its non-empty bins among the outermost ring's, one bit each.
+    /// Its non-empty bins among the [`FIRST_RINGS`] outermost rings', one bit each.
     outer: u64,
     /// Its non-empty bins among the other rings'.
     inner: u64,
     /// Its total G.
     total: f32,
-    /// Its mass in the rings inside the outermost.
+    /// Its mass in the other rings, G_inner.
     inner_mass: f32,
     /// The number of rings.
     rings: usize,
@@ -304,14 +326,14 @@ impl<'a> SparseQuery<'a> {
         };
         // Only bits of real bins (a hand-edited index cannot send the kernel past the row).
         let mask = mask & (u64::MAX >> (64 - bins));
-        let split = (rings - 1) * a;
+        let split = rings.saturating_sub(FIRST_RINGS) * a;
         let low = (1u64 << split) - 1;
         Some(SparseQuery {
             q,
             outer: mask & !low,
             inner: mask & low,
             total: query.ring_prefix(j, rings),
-            inner_mass: query.ring_prefix(j, rings - 1),
+            inner_mass: query.ring_prefix(j, rings.saturating_sub(FIRST_RINGS)),
             rings,
         })
     }
@@ -320,11 +342,13 @@ impl<'a> SparseQuery<'a> {
 /// Twice the χ² of a query row against the 8 candidates of group `g`, from
 /// `2χ² = H + G − 4 Σ_b q_b c_b / (q_b + c_b)` over the query's non-empty bins (G and H the
 /// two histograms' totals: a bin empty in the query adds c_b, which the totals account
-/// for), so only those bins are touched: about 21 of the paper's 60. The outermost ring
-/// (most of the mass) is scored first; the other rings' terms then sum to at most
-/// `min(G_inner, H_inner)` (each term `q c/(q + c) ≤ min(q, c)`), which bounds χ² from
-/// below, and the group is dropped (`None`) if every lane's bound reaches `twice`. Lanes
-/// past `lanes` are ∞.
+/// for), so only those bins are touched: about 21 of the paper's 60. The [`FIRST_RINGS`]
+/// outermost rings (most of the mass) are scored first; the other rings' terms then sum to
+/// at most `G_in H_in / (G_in + H_in)`, the two histograms' masses in those rings (the term
+/// `h(q, c) = q c/(q + c)` is concave and homogeneous of degree 1, hence superadditive, so
+/// merging bins can only raise it, and it grows with `c`), which bounds χ² from below, and
+/// the group is dropped (`None`) if every lane's bound reaches `twice`. Lanes past `lanes`
+/// are ∞.
 ///
 /// With 8-lane vectors (AVX2) the lanes are explicit vectors; otherwise plain code performs
 /// the same operations in the same order (bit-identical, see [`crate::shape`]).
@@ -337,22 +361,25 @@ fn score_group_sparse<S: pulp::Simd>(
     lanes: usize,
     twice: f32,
 ) -> Option<[f32; 8]> {
-    let block = candidate.group(g);
+    // The group's bins, one array of 8 candidates each.
+    let block = pulp::as_arrays::<8, f32>(candidate.group(g)).0;
     let sums = candidate.ring_group(g);
     let rings = row.rings;
     // H + G per lane, ∞ for the lanes past the last candidate.
-    let mut both = [f32::INFINITY; 8];
-    for (b, &h) in both
-        .iter_mut()
-        .zip(&sums[8 * rings..8 * rings + 8])
-        .take(lanes)
-    {
+    let mut both = [0f32; 8];
+    for (b, &h) in both.iter_mut().zip(&sums[8 * rings..8 * rings + 8]) {
         *b = h + row.total;
     }
-    // min(G_inner, H_inner) per lane.
+    both[lanes.min(8)..].fill(f32::INFINITY);
+    // G_inner H_inner / (G_inner + H_inner) per lane (0 when both are 0).
+    let inner_rings = rings.saturating_sub(FIRST_RINGS);
     let mut rest = [0f32; 8];
-    for (r, &h) in rest.iter_mut().zip(&sums[8 * (rings - 1)..8 * rings]) {
-        *r = h.min(row.inner_mass);
+    for (r, &h) in rest
+        .iter_mut()
+        .zip(&sums[8 * inner_rings..8 * inner_rings + 8])
+    {
+        let g = row.inner_mass;
+        *r = g * h / (g + h + 1e-30);
     }
     if core::mem::size_of::<S::f32s>() == core::mem::size_of::<[f32; 8]>() {
         // Sizes equal, so the casts cannot fail.
@@ -386,23 +413,17 @@ fn score_group_sparse<S: pulp::Simd>(
     }
 }
 
-/// Bin `b`'s 8 candidate values in a bin-major group.
-#[inline(always)]
-fn column(block: &[f32], b: usize) -> &[f32; 8] {
-    &pulp::as_arrays::<8, f32>(&block[8 * b..]).0[0]
-}
-
 /// Adds the terms `q_b c_b / (q_b + c_b)` of the bins in `mask` to two accumulators
 /// (alternately, in increasing bin order), explicit vectors.
 #[inline(always)]
 fn harmonic_sums<S: pulp::Simd>(
     simd: S,
     q: &[f32],
-    block: &[f32],
+    cols: &[[f32; 8]],
     mask: u64,
     acc: (S::f32s, S::f32s),
 ) -> (S::f32s, S::f32s) {
-    walk_bins(q, block, mask, acc, |a, q, c| {
+    walk_bins(q, cols, mask, acc, |a, q, c| {
         simd.add_f32s(a, harmonic_term(simd, q, c))
     })
 }
@@ -411,11 +432,11 @@ fn harmonic_sums<S: pulp::Simd>(
 #[inline(always)]
 fn harmonic_sums_plain(
     q: &[f32],
-    block: &[f32],
+    cols: &[[f32; 8]],
     mask: u64,
     acc: ([f32; 8], [f32; 8]),
 ) -> ([f32; 8], [f32; 8]) {
-    walk_bins(q, block, mask, acc, |mut a, q, c| {
+    walk_bins(q, cols, mask, acc, |mut a, q, c| {
         for (a, &c) in a.iter_mut().zip(c) {
             *a += q * c / (q + c);
         }
@@ -424,11 +445,12 @@ fn harmonic_sums_plain(
 }
 
 /// The bins in `mask`, in increasing order, each given to `add` with its query value and
-/// its 8 candidate values, alternately into the first and the second accumulator.
+/// its 8 candidate values (`cols`: a bin-major group, one array per bin), alternately into
+/// the first and the second accumulator.
 #[inline(always)]
 fn walk_bins<A>(
     q: &[f32],
-    block: &[f32],
+    cols: &[[f32; 8]],
     mut mask: u64,
     (mut va, mut vb): (A, A),
     mut add: impl FnMut(A, f32, &[f32; 8]) -> A,
@@ -436,13 +458,13 @@ fn walk_bins<A>(
     while mask != 0 {
         let b = mask.trailing_zeros() as usize;
         mask &= mask - 1;
-        va = add(va, q[b], column(block, b));
+        va = add(va, q[b], &cols[b]);
         if mask == 0 {
             break;
         }
         let b = mask.trailing_zeros() as usize;
         mask &= mask - 1;
-        vb = add(vb, q[b], column(block, b));
+        vb = add(vb, q[b], &cols[b]);
     }
     (va, vb)
 }
