@@ -217,11 +217,6 @@ fn paper_cost_within_impl<S: pulp::Simd>(
             let Some(sums) = scored else {
                 continue;
             };
-            // Lanes past `lanes` are ∞, so the smallest of all 8 is the group's best; most
-            // scored groups do not beat the row's best, and then need no lane-by-lane look.
-            if 0.5 * sums.iter().fold(f32::INFINITY, |a, &b| a.min(b)) >= best {
-                continue;
-            }
             for (k, &sum) in sums.iter().enumerate().take(lanes) {
                 let v = 0.5 * sum;
                 if v < best {
