@@ -36,8 +36,8 @@
 //! 11,100 to 10,100 per evaluation. Scoring the two outermost rings before the bound would
 //! leave 8,360 (−25 %), but it adds the terms in another order, so Eq. (3) would round
 //! differently and every track would change (held-out runs: 66 of 90 changed, 3.224° →
-//! 3.273°, +0.05 ± 0.06°, i.e. noise); that is not taken, for one more per cent of a full
-//! evaluation (`FIRST_RINGS`).
+//! 3.273°, +0.05 ± 0.06°, i.e. noise); that is not taken, for 3.4 % of a full evaluation's
+//! instructions.
 //!
 //! On `haga bench fitness`'s pairs a row scores about 5 of the 13 groups. History: a
 //! per-candidate cascade (sector χ², full L1, then χ² with its own early exit) did fewer
@@ -282,25 +282,18 @@ fn score_group_dense(
     Some(sums)
 }
 
-/// How many of the outermost rings [`score_group_sparse`] scores before its bound. One keeps
-/// the order in which the terms are added, and so every cost, as it was before the bound was
-/// tightened; two left the fewest bins to score on `haga bench fitness`'s pairs (one: 10,100
-/// per evaluation, two: 8,360, three: 8,910; session 25), but changes the rounding (module
-/// documentation).
-const FIRST_RINGS: usize = 1;
-
 /// A query row's data for [`score_group_sparse`].
 #[derive(Clone, Copy)]
 struct SparseQuery<'a> {
     /// The histogram.
     q: &'a [f32],
-    /// Its non-empty bins among the [`FIRST_RINGS`] outermost rings', one bit each.
+    /// Its non-empty bins among the outermost ring's, one bit each.
     outer: u64,
     /// Its non-empty bins among the other rings'.
     inner: u64,
     /// Its total G.
     total: f32,
-    /// Its mass in the other rings, G_inner.
+    /// Its mass in the rings inside the outermost, G_inner.
     inner_mass: f32,
     /// The number of rings.
     rings: usize,
@@ -321,14 +314,14 @@ impl<'a> SparseQuery<'a> {
         };
         // Only bits of real bins (a hand-edited index cannot send the kernel past the row).
         let mask = mask & (u64::MAX >> (64 - bins));
-        let split = rings.saturating_sub(FIRST_RINGS) * a;
+        let split = (rings - 1) * a;
         let low = (1u64 << split) - 1;
         Some(SparseQuery {
             q,
             outer: mask & !low,
             inner: mask & low,
             total: query.ring_prefix(j, rings),
-            inner_mass: query.ring_prefix(j, rings.saturating_sub(FIRST_RINGS)),
+            inner_mass: query.ring_prefix(j, rings - 1),
             rings,
         })
     }
@@ -337,9 +330,9 @@ impl<'a> SparseQuery<'a> {
 /// Twice the χ² of a query row against the 8 candidates of group `g`, from
 /// `2χ² = H + G − 4 Σ_b q_b c_b / (q_b + c_b)` over the query's non-empty bins (G and H the
 /// two histograms' totals: a bin empty in the query adds c_b, which the totals account
-/// for), so only those bins are touched: about 21 of the paper's 60. The [`FIRST_RINGS`]
-/// outermost rings (most of the mass) are scored first; the other rings' terms then sum to
-/// at most `G_in H_in / (G_in + H_in)`, the two histograms' masses in those rings (the term
+/// for), so only those bins are touched: about 21 of the paper's 60. The outermost ring
+/// (most of the mass) is scored first; the other rings' terms then sum to at most
+/// `G_in H_in / (G_in + H_in)`, the two histograms' masses in those rings (the term
 /// `h(q, c) = q c/(q + c)` is concave and homogeneous of degree 1, hence superadditive, so
 /// merging bins can only raise it, and it grows with `c`), which bounds χ² from below, and
 /// the group is dropped (`None`) if every lane's bound reaches `twice`. Lanes past `lanes`
@@ -367,13 +360,9 @@ fn score_group_sparse<S: pulp::Simd>(
     }
     both[lanes.min(8)..].fill(f32::INFINITY);
     // G_inner H_inner / (G_inner + H_inner) per lane (0 when both are 0).
-    let inner_rings = rings.saturating_sub(FIRST_RINGS);
+    let g = row.inner_mass;
     let mut rest = [0f32; 8];
-    for (r, &h) in rest
-        .iter_mut()
-        .zip(&sums[8 * inner_rings..8 * inner_rings + 8])
-    {
-        let g = row.inner_mass;
+    for (r, &h) in rest.iter_mut().zip(&sums[8 * (rings - 1)..8 * rings]) {
         *r = g * h / (g + h + 1e-30);
     }
     if core::mem::size_of::<S::f32s>() == core::mem::size_of::<[f32; 8]>() {
