@@ -197,6 +197,22 @@ fn estimate_track_and_eval_work_end_to_end() {
     track(d, "frames", "bad", &["--twin-pass", "twice"])
         .code(2)
         .stderr(predicate::str::contains("--twin-pass"));
+    // The approach check: these frames are filmed by a camera that follows the person, so
+    // the silhouette's scale does not change and the check does not apply (null), on or off.
+    assert!(s.as_object().unwrap().contains_key("approach_check"));
+    assert_eq!(s["approach_check"], serde_json::Value::Null);
+    track(
+        d,
+        "frames",
+        "na",
+        &probed("1", &["--approach-check", "off"]),
+    )
+    .success();
+    assert_eq!(summary("na")["approach_check"], serde_json::Value::Null);
+    assert_eq!(summary("na")["track_costs"], s["track_costs"]);
+    track(d, "frames", "bad", &["--approach-check", "often"])
+        .code(2)
+        .stderr(predicate::str::contains("--approach-check"));
     // The training-pose scan: on by default (its poses recorded), off at spacing 0, where
     // each frame costs that many evaluations fewer per pass.
     let scanned = s["scan_poses"].as_u64().unwrap();

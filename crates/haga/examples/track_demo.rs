@@ -10,7 +10,9 @@
 //! (the fitness's camera distance in body heights, 0: orthographic), cells and iso (the
 //! outline grid and iso level), points (boundary points per shape, both sides; the paper: 100),
 //! tie (the tie margin between independent tracks; 0: the cheaper track alone), twin (0: no
-//! whole-sequence twin check, `TrackParams::twin_pass`), haga
+//! whole-sequence twin check, `TrackParams::twin_pass`), fixed (1: a fixed camera, as
+//! `haga render --fixed-camera`), approach (0: no approach check,
+//! `TrackParams::approach_check`), haga
 //! (1: the initialisation's HAGA with the single-image settings, `HagaSettings::default()`),
 //! and `oracle=1` (restart every frame from the true pose: what the fitness allows locally),
 //! `oracle0=1` (start from the true pose on the first frame only: what the initialisation costs),
@@ -78,6 +80,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "restarts" => tp.init.restarts = x as usize,
             "noise" => sp.noise = x as u8,
             "yaw" => sp.view.yaw_deg = x,
+            "fixed" => sp.view.follow = x == 0.0,
+            "approach" => tp.approach_check = x != 0.0,
             "seed" => seed = x as u64,
             "oracle" => oracle = x > 0.0,
             "oracle0" => oracle_first = x > 0.0,
@@ -371,7 +375,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|p| format!("{:.0}", p.summed_cost))
             .collect();
         println!(
-            "{amc} ({} hypotheses, {} passes, summed costs {}, kept {}, fused {}, tracks {} kept {}, smoothed σ {sigma}): {:.1} fps, {:.0} evals/frame, mu {:.2} raw, {:.2} LR, yaw err {:.1} | floor {floor:.2}, mean pose {mean:.2}",
+            "{amc} ({} hypotheses, {} passes, summed costs {}, kept {}, fused {}, tracks {} kept {}, smoothed σ {sigma}, approach cue {:.3} check {:?}, twin pass {:?}, twin won {}): {:.1} fps, {:.0} evals/frame, mu {:.2} raw, {:.2} LR, yaw err {:.1} | floor {floor:.2}, mean pose {mean:.2}",
             tp.hypotheses,
             tp.passes,
             sums.join("/"),
@@ -384,6 +388,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .collect::<Vec<_>>()
                 .join("/"),
             multi.chosen_track,
+            haga::track::approach_cue(&obs).unwrap_or(f64::NAN),
+            multi.approach.map(|a| a.agreed),
+            multi.twin_pass.as_ref().map(|p| p.summed_cost.round()),
+            multi.twin_won,
             rep.frames as f64 / secs,
             frames.iter().map(|f| f.estimate.evaluations).sum::<usize>() as f64 / rep.frames as f64,
             rep.mu_seq_deg,

@@ -180,6 +180,14 @@ pub struct SearchArgs {
     /// pass more where it runs, two when it wins).
     #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
     pub twin_pass: Option<bool>,
+    /// With the twin check: where the silhouette grows or shrinks by more than a fifth over
+    /// the sequence (a fixed camera, a person walking towards or away from it), the written
+    /// track must face the way the person travels. A track facing the other way is checked
+    /// against its twin's pass, which replaces it if it faces the right way at a summed cost
+    /// up to 10 % higher (default on, `--paper` off; no effect with a camera that follows
+    /// the person).
+    #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
+    pub approach_check: Option<bool>,
     /// Training poses are scored at the predicted heading every frame, so that a drifted
     /// track can jump back: the model's training frames' farthest points, until every
     /// training pose lies within this many degrees (Euclidean norm of the joint-angle
@@ -237,6 +245,7 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p.fuse_tracks = search.fuse_tracks.unwrap_or(p.fuse_tracks);
     p.tie_margin = search.tie_margin.unwrap_or(p.tie_margin);
     p.twin_pass = search.twin_pass.unwrap_or(p.twin_pass);
+    p.approach_check = search.approach_check.unwrap_or(p.approach_check);
     p.scan_spacing_deg = search.scan_spacing.unwrap_or(p.scan_spacing_deg);
     p.flip_margin = search.flip_margin.unwrap_or(p.flip_margin);
     p.flip_frames = search.flip_frames.map_or(p.flip_frames, |k| k as usize);
@@ -505,6 +514,7 @@ pub fn track_adapted_observations(
             track_fused: 0,
             twin_pass: None,
             twin_won: false,
+            approach: None,
         },
         seconds: start.elapsed().as_secs_f64(),
         relabelled: 0,
@@ -587,6 +597,9 @@ pub fn write_track_outputs(
             "summed_cost": p.summed_cost, "evaluations": p.evaluations,
         })),
         "twin_won": tracked.run.twin_won,
+        "approach_check": tracked.run.approach.map(|a| json!({
+            "log_scale_change": a.log_scale_change, "agreed": a.agreed,
+        })),
         "relabelled_frames": tracked.relabelled,
     });
     if let (Some(s), Some(e)) = (summary.as_object_mut(), extra.as_object()) {

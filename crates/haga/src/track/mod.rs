@@ -85,6 +85,17 @@
 //!   lower by more than `tie_margin` over the whole sequence, where the twin start sees ten
 //!   frames (session 24: 07_02 at 45°, seed 3 of Table 4, 8.39° → 2.66°); only where the
 //!   twin heads at least [`TWIN_PASS_MIN_YAW_DEG`] away from the track.
+//! * **Approach check** (`approach_check`, default on, part of the twin check; session 26):
+//!   shape contexts discard scale, but with a fixed camera a person walking towards it
+//!   grows in the image and one walking away shrinks ([`approach_cue`]: the fitted change of
+//!   the silhouette's log scale over the sequence). Seen from the front or the back a track
+//!   and its depth twin face opposite ways and their outlines differ only by perspective, so
+//!   where the scale changes by at least [`APPROACH_MIN_LOG_SCALE`] the written track must
+//!   face the way of travel ([`facing_camera`]). A track that does is kept without tracking
+//!   a twin that faces the other way; one that does not is replaced by the pass from its
+//!   twin, or else from its first frame turned by 180°, that faces the right way at a summed
+//!   cost at most [`APPROACH_COST_MARGIN`] higher. With a camera that follows the person (the
+//!   project's test sequences) the cue stays below 0.04 and nothing changes.
 //! * **Left–right flips**: each frame the depth twin of the estimate ([`Twins`]) is scored
 //!   too and taken only when its cost is lower by more than `flip_margin` (relative), so
 //!   temporal consistency wins ties, and (with `flip_frames` > 1) only once it has won on
@@ -218,6 +229,10 @@ pub struct TrackParams {
     /// track's first frame, and replaces it (with its own further passes) when its summed
     /// cost is lower by more than `tie_margin`.
     pub twin_pass: bool,
+    /// The approach check (beyond the paper; [`twin_pass`], [`approach_cue`]): where the
+    /// silhouette grows or shrinks over the sequence (a fixed camera, a person walking towards
+    /// or away from it), the twin check's choice must face the way the person travels.
+    pub approach_check: bool,
 }
 
 impl Default for TrackParams {
@@ -257,6 +272,7 @@ impl Default for TrackParams {
             fuse_tracks: true,
             tie_margin: 0.02,
             twin_pass: true,
+            approach_check: true,
         }
     }
 }
@@ -289,6 +305,7 @@ impl TrackParams {
             tracks: 1,
             fuse_tracks: false,
             twin_pass: false,
+            approach_check: false,
             reinit_factor: f64::INFINITY,
             flip_margin: f64::INFINITY,
             ..Self::default()
@@ -484,6 +501,20 @@ pub struct MultiPass {
     /// Whether the twin check's track replaced the combined tracks: `frames`, `passes`,
     /// `chosen` and `fused` are then its own.
     pub twin_won: bool,
+    /// The approach check ([`TrackParams::approach_check`]): `None` where it did not apply
+    /// (off, or the silhouette's scale changed by less than [`APPROACH_MIN_LOG_SCALE`]).
+    pub approach: Option<ApproachCheck>,
+}
+
+/// What the approach check saw and did ([`twin_pass`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ApproachCheck {
+    /// The change of the silhouette's log scale over the sequence ([`approach_cue`]):
+    /// positive when the person comes nearer.
+    pub log_scale_change: f64,
+    /// Whether the combined tracks already faced the way the person travels
+    /// ([`facing_camera`]).
+    pub agreed: bool,
 }
 
 impl MultiPass {
@@ -586,6 +617,14 @@ pub fn track_passes<R: Rng + Send + ?Sized>(
 /// test; the pass can. It costs one pass of evaluations (about 15 % with two tracks of two
 /// passes), two when it wins. `progress` is called once per frame of each pass it runs.
 ///
+/// With [`TrackParams::approach_check`] and a silhouette whose scale changes by at least
+/// [`APPROACH_MIN_LOG_SCALE`] over the sequence (see the module documentation) the choice
+/// must also face the way the person travels: a combined track that does is returned as it
+/// was if its twin faces the other way; one that does not gets the pass from its twin (and,
+/// if that one turns back or costs too much, from its first frame turned by 180°), written
+/// when it faces the right way at a summed cost below [`APPROACH_COST_MARGIN`] above the
+/// track's, the 45° rule below not applying.
+///
 /// It runs only where the twin's heading lies at least [`TWIN_PASS_MIN_YAW_DEG`] from the
 /// track's. Seen from the side, the depth twin walks the same way (mirrored through the image
 /// plane) and casts nearly the same outline, so the two basins are one labelling apart,
@@ -606,13 +645,59 @@ pub fn twin_pass<R: Rng + ?Sized>(
     };
     let mut tracker = Tracker::new(subspace, params.clone())?;
     let x = tracker.twin_state(&Tracker::state_of(&first.estimate));
-    if wrap_deg(x[0] - first.estimate.heading[0]).abs() < TWIN_PASS_MIN_YAW_DEG {
+    // The approach check: with a clear change of scale, the track must face the person's
+    // way of travel. Facing it already, a twin that faces the other way cannot win (and
+    // is not tracked); facing away, the twin is tracked whatever its heading, and wins if it
+    // faces the right way at a summed cost up to `APPROACH_COST_MARGIN` higher.
+    let cue = approach_cue(&observations[..n])
+        .filter(|c| params.approach_check && c.abs() >= APPROACH_MIN_LOG_SCALE);
+    let approach = cue.map(|c| ApproachCheck {
+        log_scale_change: c,
+        agreed: facing_camera(&combined.frames) * c > 0.0,
+    });
+    combined.approach = approach;
+    let forced = approach.is_some_and(|a| !a.agreed);
+    let twin_faces = x[0].to_radians().cos();
+    if approach.is_some_and(|a| a.agreed && twin_faces * a.log_scale_change <= 0.0) {
+        return Ok(combined);
+    }
+    if !forced && wrap_deg(x[0] - first.estimate.heading[0]).abs() < TWIN_PASS_MIN_YAW_DEG {
         return Ok(combined);
     }
     tracker.set_state([x[0], x[1], x[2]], &x[3..]);
-    let out = run_pass(&mut tracker, &observations[..n], false, rng, &mut progress)?;
-    let summary = PassSummary::of(&out, false);
-    if summary.summed_cost >= combined.kept_cost() * (1.0 - params.tie_margin) {
+    let mut out = run_pass(&mut tracker, &observations[..n], false, rng, &mut progress)?;
+    let mut summary = PassSummary::of(&out, false);
+    let limit = if forced {
+        combined.kept_cost() * (1.0 + APPROACH_COST_MARGIN)
+    } else {
+        combined.kept_cost() * (1.0 - params.tie_margin)
+    };
+    let faces_right = |frames: &[FrameResult]| {
+        approach.is_none_or(|a| facing_camera(frames) * a.log_scale_change > 0.0)
+    };
+    let fits = |out: &[FrameResult], summary: &PassSummary| {
+        summary.summed_cost < limit && faces_right(out)
+    };
+    if forced && !fits(&out, &summary) {
+        // The twin's pass turned back (or cost too much): the track's first frame turned
+        // by 180° about the vertical, with the same joint angles, is the other reading that
+        // faces the other way.
+        let mut turned = Tracker::state_of(&first.estimate);
+        turned[0] += 180.0;
+        let mut t = Tracker::new(subspace, params.clone())?;
+        t.set_state([turned[0], turned[1], turned[2]], &turned[3..]);
+        let other = run_pass(&mut t, &observations[..n], false, rng, &mut progress)?;
+        let other_summary = PassSummary::of(&other, false);
+        let keep_other = fits(&other, &other_summary)
+            && (!fits(&out, &summary) || other_summary.summed_cost < summary.summed_cost);
+        if keep_other {
+            count_work(&mut combined.frames, std::slice::from_ref(&out));
+            (out, summary) = (other, other_summary);
+        } else {
+            count_work(&mut combined.frames, std::slice::from_ref(&other));
+        }
+    }
+    if !fits(&out, &summary) {
         count_work(&mut combined.frames, std::slice::from_ref(&out));
         combined.twin_pass = Some(summary);
         return Ok(combined);
@@ -627,8 +712,57 @@ pub fn twin_pass<R: Rng + ?Sized>(
         track_fused: 0,
         twin_pass: Some(summary),
         twin_won: true,
+        approach,
         ..combined
     })
+}
+
+/// The least change of the silhouette's log scale over a sequence ([`approach_cue`]) for
+/// which the approach check applies: 0.2, a fifth larger or smaller from the first frame to
+/// the last. With the camera following the person (as the project's test sequences are
+/// filmed), the scale only pulses with the gait and the fitted change stays well below it.
+pub const APPROACH_MIN_LOG_SCALE: f64 = 0.2;
+
+/// How much higher the summed cost of a pass that faces the person's way of travel may be
+/// than that of a track that faces the other way, for the approach check to write it: 10 %.
+/// At 0° the two readings are each other's depth twins, whose outlines differ only through
+/// perspective (about 1–3 % of the summed cost on 07_05).
+pub const APPROACH_COST_MARGIN: f64 = 0.1;
+
+/// The change of the silhouette's scale over the sequence, as a log ratio: half the slope
+/// of a least-squares line through the logarithm of each observation's foreground area,
+/// times the frames spanned (`None` for fewer than 2 frames or an empty mask). Positive
+/// when the silhouette grows, which with a fixed camera means the person comes nearer.
+/// Shape contexts discard scale (Eq. 3 is invariant to it), so this is evidence the fitness
+/// never sees.
+pub fn approach_cue(observations: &[Observation]) -> Option<f64> {
+    let n = observations.len();
+    if n < 2 || observations.iter().any(|o| o.area == 0) {
+        return None;
+    }
+    let t_mean = (n - 1) as f64 / 2.0;
+    let logs: Vec<f64> = observations.iter().map(|o| (o.area as f64).ln()).collect();
+    let l_mean = logs.iter().sum::<f64>() / n as f64;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (t, l) in logs.iter().enumerate() {
+        let dt = t as f64 - t_mean;
+        sxy += dt * (l - l_mean);
+        sxx += dt * dt;
+    }
+    Some(0.5 * sxy / sxx * (n - 1) as f64)
+}
+
+/// The mean over the frames of the cosine of the heading's yaw: positive when the track
+/// mostly faces the camera (yaw 0 faces it, ±90° is a side view).
+pub fn facing_camera(frames: &[FrameResult]) -> f64 {
+    if frames.is_empty() {
+        return 0.0;
+    }
+    frames
+        .iter()
+        .map(|f| f.estimate.heading[0].to_radians().cos())
+        .sum::<f64>()
+        / frames.len() as f64
 }
 
 /// The least yaw between a track's first frame and its depth twin for which [`twin_pass`]
@@ -747,6 +881,7 @@ pub fn further_passes<R: Rng + ?Sized>(
         track_fused: 0,
         twin_pass: None,
         twin_won: false,
+        approach: None,
     })
 }
 
@@ -1873,6 +2008,115 @@ mod tests {
         // From the twin's basin, the pass from its twin (the true basin) sums lower.
         assert!(won >= 1, "the twin pass never won");
         assert!(!TrackParams::paper().twin_pass);
+    }
+
+    #[test]
+    fn the_approach_cue_is_the_log_change_of_the_silhouettes_scale() {
+        // Ellipses (a person-like 1 : 3 outline) whose size changes by a constant factor per
+        // frame: the cue is the log ratio of the last frame's scale to the first's.
+        let masks = |n: usize, ratio: f64| -> Vec<Observation> {
+            (0..n)
+                .map(|t| {
+                    let k = ratio.powf(t as f64 / (n - 1) as f64);
+                    let (a, b) = (12.0 * k, 36.0 * k);
+                    let img = image::GrayImage::from_fn(200, 240, |x, y| {
+                        let (dx, dy) = ((f64::from(x) - 100.0) / a, (f64::from(y) - 120.0) / b);
+                        image::Luma([if dx * dx + dy * dy <= 1.0 { 255 } else { 0 }])
+                    });
+                    Observation::from_mask(&img, &crate::shape::ObserveParams::default()).unwrap()
+                })
+                .collect()
+        };
+        for ratio in [2.0f64, 1.25, 1.0, 0.6] {
+            let cue = approach_cue(&masks(12, ratio)).unwrap();
+            assert!((cue - ratio.ln()).abs() < 0.02, "ratio {ratio}: cue {cue}");
+        }
+        assert_eq!(approach_cue(&masks(2, 1.0)[..1]), None);
+        // A silhouette that only pulses (as with a camera that follows the person) does not
+        // reach the threshold.
+        let pulsing: Vec<Observation> = (0..30)
+            .map(|t| {
+                let k = 1.0 + 0.15 * (t as f64 * 0.9).sin();
+                let img = image::GrayImage::from_fn(200, 240, |x, y| {
+                    let (dx, dy) = (
+                        (f64::from(x) - 100.0) / (12.0 * k),
+                        (f64::from(y) - 120.0) / 36.0,
+                    );
+                    image::Luma([if dx * dx + dy * dy <= 1.0 { 255 } else { 0 }])
+                });
+                Observation::from_mask(&img, &crate::shape::ObserveParams::default()).unwrap()
+            })
+            .collect();
+        assert!(approach_cue(&pulsing).unwrap().abs() < APPROACH_MIN_LOG_SCALE / 4.0);
+    }
+
+    #[test]
+    fn the_approach_check_writes_the_reading_that_faces_the_way_of_travel() {
+        // A fixed camera in front of the person (view 0°): the silhouette grows as they come
+        // nearer. Tracks started from the true first pose and from its depth twin (facing
+        // away, the same outline up to perspective), each kept in its basin, stand for
+        // combined tracks facing either way. With a tie margin of 50 % the cost alone never
+        // lets the twin pass win, so only the approach check can: it must replace the track
+        // facing away by its twin's pass, which faces the camera, and must not even run the
+        // pass for the track facing the camera.
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let view = crate::render::silhouette::ViewParams {
+            yaw_deg: 0.0,
+            follow: false,
+            ..Default::default()
+        };
+        let (sub, obs, seq) = walk_sequence_at(&mut rng, 0..160, view);
+        let cue = approach_cue(&obs).unwrap();
+        assert!(cue > APPROACH_MIN_LOG_SCALE, "cue {cue}");
+        let truth = &seq.truth_camera[0];
+        let mut x = crate::optim::pose::heading_of_root(truth.root_rotation).to_vec();
+        x.extend(sub.project(&truth.joints));
+        let p = TrackParams {
+            tie_margin: 0.5,
+            ..quick_params()
+        };
+        let off = TrackParams {
+            approach_check: false,
+            ..p.clone()
+        };
+        let twin = Tracker::new(&sub, p.clone()).unwrap().twin_state(&x);
+        let stay = TrackParams {
+            flip_margin: f64::INFINITY,
+            scan_spacing_deg: 0.0,
+            ..p.clone()
+        };
+        for (start, faces) in [(&twin, -1.0), (&x, 1.0)] {
+            let mut t = Tracker::new(&sub, stay.clone()).unwrap();
+            t.set_state([start[0], start[1], start[2]], &start[3..]);
+            let first: Vec<FrameResult> =
+                obs.iter().map(|o| t.step(o, &mut rng).unwrap()).collect();
+            let combined = further_passes(&sub, &stay, &obs, first, &mut rng, |_| {}).unwrap();
+            assert!(
+                facing_camera(&combined.frames) * faces > 0.0,
+                "a start changed sides"
+            );
+            let checked =
+                twin_pass(&sub, &p, &obs, combined.clone(), &mut rng.clone(), |_| {}).unwrap();
+            let a = checked.approach.expect("the approach check applied");
+            assert!((a.log_scale_change - cue).abs() < 1e-12);
+            assert_eq!(a.agreed, faces > 0.0);
+            if a.agreed {
+                assert!(checked.twin_pass.is_none() && !checked.twin_won);
+            } else {
+                assert!(
+                    checked.twin_won,
+                    "the pass facing the camera was not written"
+                );
+                assert!(facing_camera(&checked.frames) > 0.0);
+                assert!(checked.kept_cost() < combined.kept_cost() * (1.0 + APPROACH_COST_MARGIN));
+            }
+            // Off, nothing is recorded, the pass runs (the twin heads 180° away) and the
+            // cost alone decides.
+            let plain = twin_pass(&sub, &off, &obs, combined.clone(), &mut rng, |_| {}).unwrap();
+            assert!(plain.approach.is_none() && !plain.twin_won);
+            assert!(plain.twin_pass.is_some());
+        }
+        assert!(!TrackParams::paper().approach_check);
     }
 
     #[test]
