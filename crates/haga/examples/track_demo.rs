@@ -11,7 +11,8 @@
 //! outline grid and iso level), points (boundary points per shape, both sides; the paper: 100),
 //! tie (the tie margin between independent tracks; 0: the cheaper track alone), twin (0: no
 //! whole-sequence twin check, `TrackParams::twin_pass`), fixed (1: a fixed camera, as
-//! `haga render --fixed-camera`), approach (0: no approach check,
+//! `haga render --fixed-camera`; with width (pixels; height 3/4 of it) and focal (pixels)
+//! a wider view keeps the walk in the frame), approach (0: no approach check,
 //! `TrackParams::approach_check`), haga
 //! (1: the initialisation's HAGA with the single-image settings, `HagaSettings::default()`),
 //! and `oracle=1` (restart every frame from the true pose: what the fitness allows locally),
@@ -81,6 +82,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "noise" => sp.noise = x as u8,
             "yaw" => sp.view.yaw_deg = x,
             "fixed" => sp.view.follow = x == 0.0,
+            // A wider image (width; height 3/4 of it) and its focal length in pixels, so that
+            // a fixed camera keeps a walk in the frame.
+            "width" => sp.view.size = (x as u32, (0.75 * x) as u32),
+            "focal" => sp.view.focal_px = Some(x),
             "approach" => tp.approach_check = x != 0.0,
             "seed" => seed = x as u64,
             "oracle" => oracle = x > 0.0,
