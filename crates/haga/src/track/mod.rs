@@ -918,7 +918,10 @@ fn run_pass<R: Rng + ?Sized>(
 /// The last step of [`track_passes`]: of the independent `tracks` (each a whole
 /// [`further_passes`] result, track 0 first), the one whose kept pass has the lowest summed
 /// cost is returned, or, among the tracks within [`TrackParams::tie_margin`] of that cost,
-/// the smoothest ([`roughness`]; the earlier one on ties), fused with the others where they
+/// the smoothest ([`roughness`]; the earlier one on ties) — with the approach check
+/// ([`TrackParams::approach_check`], [`approach_cue`]) only among the tracks that face the
+/// person's way of travel at a summed cost within [`APPROACH_COST_MARGIN`] of the lowest,
+/// if there are any —, fused with the others where they
 /// agree ([`TrackParams::fuse_tracks`]), with every track's evaluations and time counted on
 /// its frames (tracks that ran concurrently overlap in time, so a frame's milliseconds then
 /// add up to more than the wall-clock time). A single track comes back as it is.
@@ -936,7 +939,24 @@ pub fn combine_tracks(
     }
     let costs: Vec<f64> = tracks.iter().map(MultiPass::kept_cost).collect();
     let rough: Vec<f64> = tracks.iter().map(MultiPass::kept_roughness).collect();
-    let chosen = tied_choice(&costs, &rough, params.tie_margin);
+    // The approach check: where the scale's change shows the way of travel and some tracks
+    // face it at a summed cost within `APPROACH_COST_MARGIN` of the lowest, the choice is
+    // among those.
+    let mut eligible = costs.clone();
+    if let Some(c) = approach_cue(observations)
+        .filter(|c| params.approach_check && c.abs() >= APPROACH_MIN_LOG_SCALE)
+    {
+        let low = costs.iter().copied().fold(f64::INFINITY, f64::min);
+        for (e, t) in eligible.iter_mut().zip(&tracks) {
+            if facing_camera(&t.frames) * c <= 0.0 || *e > low * (1.0 + APPROACH_COST_MARGIN) {
+                *e = f64::INFINITY;
+            }
+        }
+        if eligible.iter().all(|e| e.is_infinite()) {
+            eligible.clone_from(&costs);
+        }
+    }
+    let chosen = tied_choice(&eligible, &rough, params.tie_margin);
     let mut best = tracks.remove(chosen);
     let others: Vec<Vec<FrameResult>> = tracks.into_iter().map(|t| t.frames).collect();
     if params.fuse_tracks {
@@ -2085,6 +2105,7 @@ mod tests {
             scan_spacing_deg: 0.0,
             ..p.clone()
         };
+        let mut both = Vec::new();
         for (start, faces) in [(&twin, -1.0), (&x, 1.0)] {
             let mut t = Tracker::new(&sub, stay.clone()).unwrap();
             t.set_state([start[0], start[1], start[2]], &start[3..]);
@@ -2115,7 +2136,32 @@ mod tests {
             let plain = twin_pass(&sub, &off, &obs, combined.clone(), &mut rng, |_| {}).unwrap();
             assert!(plain.approach.is_none() && !plain.twin_won);
             assert!(plain.twin_pass.is_some());
+            both.push(combined);
         }
+        // As independent tracks, the one facing away made 5 % cheaper and chosen by cost alone
+        // (tie margin 0): with the check the one facing the camera is chosen instead (it costs
+        // at most 10 % more), without it the cheaper.
+        let toward = both[1].kept_cost();
+        let away = &mut both[0];
+        let k = away.chosen;
+        away.passes[k].summed_cost = 0.95 * toward;
+        let cheapest = TrackParams {
+            tie_margin: 0.0,
+            ..p.clone()
+        };
+        let with = combine_tracks(&sub, &cheapest, &obs, both.clone()).unwrap();
+        assert_eq!(with.chosen_track, 1);
+        assert!(facing_camera(&with.frames) > 0.0);
+        let without = TrackParams {
+            approach_check: false,
+            ..cheapest
+        };
+        assert_eq!(
+            combine_tracks(&sub, &without, &obs, both)
+                .unwrap()
+                .chosen_track,
+            0
+        );
         assert!(!TrackParams::paper().approach_check);
     }
 
