@@ -180,12 +180,13 @@ pub struct SearchArgs {
     /// pass more where it runs, two when it wins).
     #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
     pub twin_pass: Option<bool>,
-    /// With the twin check: where the silhouette grows or shrinks by more than a fifth over
-    /// the sequence (a fixed camera, a person walking towards or away from it), the written
-    /// track must face the way the person travels. A track facing the other way is checked
-    /// against its twin's pass, which replaces it if it faces the right way at a summed cost
-    /// up to 10 % higher (default on, `--paper` off; no effect with a camera that follows
-    /// the person).
+    /// Where the silhouette grows or shrinks by more than a fifth over the sequence (a fixed
+    /// camera, a person walking towards or away from it), the written track must face the
+    /// way the person travels: of the independent tracks, one that does is written if its
+    /// summed cost is within 10 % of the cheapest; with the twin check, a track facing the
+    /// other way is replaced by the pass from its twin (or its turned first frame) that
+    /// faces the right way at a summed cost up to 10 % higher (default on, `--paper` off;
+    /// no effect with a camera that follows the person).
     #[arg(long, value_name = "on|off", hide_possible_values = true, value_parser = clap::builder::BoolishValueParser::new())]
     pub approach_check: Option<bool>,
     /// Training poses are scored at the predicted heading every frame, so that a drifted

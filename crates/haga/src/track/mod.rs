@@ -85,16 +85,18 @@
 //!   lower by more than `tie_margin` over the whole sequence, where the twin start sees ten
 //!   frames (session 24: 07_02 at 45°, seed 3 of Table 4, 8.39° → 2.66°); only where the
 //!   twin heads at least [`TWIN_PASS_MIN_YAW_DEG`] away from the track.
-//! * **Approach check** (`approach_check`, default on, part of the twin check; session 26):
+//! * **Approach check** (`approach_check`, default on; session 26):
 //!   shape contexts discard scale, but with a fixed camera a person walking towards it
 //!   grows in the image and one walking away shrinks ([`approach_cue`]: the fitted change of
 //!   the silhouette's log scale over the sequence). Seen from the front or the back a track
 //!   and its depth twin face opposite ways and their outlines differ only by perspective, so
 //!   where the scale changes by at least [`APPROACH_MIN_LOG_SCALE`] the written track must
-//!   face the way of travel ([`facing_camera`]). A track that does is kept without tracking
-//!   a twin that faces the other way; one that does not is replaced by the pass from its
-//!   twin, or else from its first frame turned by 180°, that faces the right way at a summed
-//!   cost at most [`APPROACH_COST_MARGIN`] higher. With a camera that follows the person (the
+//!   face the way of travel ([`facing_camera`]). Of the independent tracks, one that does is
+//!   chosen if its summed cost is within [`APPROACH_COST_MARGIN`] of the cheapest
+//!   ([`combine_tracks`]). In the twin check, a track that does is kept without tracking a
+//!   twin that faces the other way; one that does not is replaced by the pass from its twin,
+//!   or else from its first frame turned by 180°, that faces the right way at a summed cost
+//!   at most [`APPROACH_COST_MARGIN`] higher. With a camera that follows the person (the
 //!   project's test sequences) the cue stays below 0.04 and nothing changes.
 //! * **Left–right flips**: each frame the depth twin of the estimate ([`Twins`]) is scored
 //!   too and taken only when its cost is lower by more than `flip_margin` (relative), so
@@ -229,9 +231,10 @@ pub struct TrackParams {
     /// track's first frame, and replaces it (with its own further passes) when its summed
     /// cost is lower by more than `tie_margin`.
     pub twin_pass: bool,
-    /// The approach check (beyond the paper; [`twin_pass`], [`approach_cue`]): where the
-    /// silhouette grows or shrinks over the sequence (a fixed camera, a person walking towards
-    /// or away from it), the twin check's choice must face the way the person travels.
+    /// The approach check (beyond the paper; [`approach_cue`]): where the silhouette grows or
+    /// shrinks over the sequence (a fixed camera, a person walking towards or away from it),
+    /// the written track must face the way the person travels, in the choice among the
+    /// independent tracks ([`combine_tracks`]) and in the twin check ([`twin_pass`]).
     pub approach_check: bool,
 }
 
