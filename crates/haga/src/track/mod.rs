@@ -509,13 +509,14 @@ pub struct MultiPass {
     pub approach: Option<ApproachCheck>,
 }
 
-/// What the approach check saw and did ([`twin_pass`]).
+/// What the approach check saw ([`combine_tracks`], then [`twin_pass`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ApproachCheck {
     /// The change of the silhouette's log scale over the sequence ([`approach_cue`]):
     /// positive when the person comes nearer.
     pub log_scale_change: f64,
-    /// Whether the combined tracks already faced the way the person travels
+    /// Whether the track it was given (by [`twin_pass`]: the combined tracks; by
+    /// [`combine_tracks`]: the chosen one) faced the way the person travels
     /// ([`facing_camera`]).
     pub agreed: bool,
 }
@@ -650,14 +651,11 @@ pub fn twin_pass<R: Rng + ?Sized>(
     let x = tracker.twin_state(&Tracker::state_of(&first.estimate));
     // The approach check: with a clear change of scale, the track must face the person's
     // way of travel. Facing it already, a twin that faces the other way cannot win (and
-    // is not tracked); facing away, the twin is tracked whatever its heading, and wins if it
-    // faces the right way at a summed cost up to `APPROACH_COST_MARGIN` higher.
-    let cue = approach_cue(&observations[..n])
-        .filter(|c| params.approach_check && c.abs() >= APPROACH_MIN_LOG_SCALE);
-    let approach = cue.map(|c| ApproachCheck {
-        log_scale_change: c,
-        agreed: facing_camera(&combined.frames) * c > 0.0,
-    });
+    // is not tracked); facing away, the twin is tracked whatever its heading (and the first
+    // frame turned by 180° too, if the twin's pass does not qualify), and a pass that faces
+    // the right way wins at a summed cost up to `APPROACH_COST_MARGIN` higher.
+    let approach =
+        applied_cue(params, &observations[..n]).map(|c| approach_of(&combined.frames, c));
     combined.approach = approach;
     let forced = approach.is_some_and(|a| !a.agreed);
     let twin_faces = x[0].to_radians().cos();
@@ -667,21 +665,24 @@ pub fn twin_pass<R: Rng + ?Sized>(
     if !forced && wrap_deg(x[0] - first.estimate.heading[0]).abs() < TWIN_PASS_MIN_YAW_DEG {
         return Ok(combined);
     }
-    tracker.set_state([x[0], x[1], x[2]], &x[3..]);
-    let mut out = run_pass(&mut tracker, &observations[..n], false, rng, &mut progress)?;
-    let mut summary = PassSummary::of(&out, false);
     let limit = if forced {
         combined.kept_cost() * (1.0 + APPROACH_COST_MARGIN)
     } else {
         combined.kept_cost() * (1.0 - params.tie_margin)
     };
-    let faces_right = |frames: &[FrameResult]| {
-        approach.is_none_or(|a| facing_camera(frames) * a.log_scale_change > 0.0)
+    let fits = |out: &[FrameResult]| {
+        PassSummary::of(out, false).summed_cost < limit
+            && approach.is_none_or(|a| faces_travel(out, a.log_scale_change))
     };
-    let fits = |out: &[FrameResult], summary: &PassSummary| {
-        summary.summed_cost < limit && faces_right(out)
-    };
-    if forced && !fits(&out, &summary) {
+    tracker.set_state([x[0], x[1], x[2]], &x[3..]);
+    let mut tried = vec![run_pass(
+        &mut tracker,
+        &observations[..n],
+        false,
+        rng,
+        &mut progress,
+    )?];
+    if forced && !fits(&tried[0]) {
         // The twin's pass turned back (or cost too much): the track's first frame turned
         // by 180° about the vertical, with the same joint angles, is the other reading that
         // faces the other way.
@@ -689,22 +690,29 @@ pub fn twin_pass<R: Rng + ?Sized>(
         turned[0] += 180.0;
         let mut t = Tracker::new(subspace, params.clone())?;
         t.set_state([turned[0], turned[1], turned[2]], &turned[3..]);
-        let other = run_pass(&mut t, &observations[..n], false, rng, &mut progress)?;
-        let other_summary = PassSummary::of(&other, false);
-        let keep_other = fits(&other, &other_summary)
-            && (!fits(&out, &summary) || other_summary.summed_cost < summary.summed_cost);
-        if keep_other {
-            count_work(&mut combined.frames, std::slice::from_ref(&out));
-            (out, summary) = (other, other_summary);
-        } else {
-            count_work(&mut combined.frames, std::slice::from_ref(&other));
-        }
+        tried.push(run_pass(
+            &mut t,
+            &observations[..n],
+            false,
+            rng,
+            &mut progress,
+        )?);
     }
-    if !fits(&out, &summary) {
-        count_work(&mut combined.frames, std::slice::from_ref(&out));
-        combined.twin_pass = Some(summary);
+    // The cheapest pass that qualifies (the twin's on a tie).
+    let best = (0..tried.len())
+        .filter(|&k| fits(&tried[k]))
+        .min_by(|&a, &b| {
+            let cost = |k: usize| PassSummary::of(&tried[k], false).summed_cost;
+            cost(a).total_cmp(&cost(b))
+        });
+    let Some(best) = best else {
+        count_work(&mut combined.frames, &tried);
+        combined.twin_pass = Some(PassSummary::of(&tried[0], false));
         return Ok(combined);
-    }
+    };
+    let out = tried.swap_remove(best);
+    let summary = PassSummary::of(&out, false);
+    count_work(&mut combined.frames, &tried);
     let mut won = further_passes(subspace, params, observations, out, rng, progress)?;
     count_work(&mut won.frames, std::slice::from_ref(&combined.frames));
     Ok(MultiPass {
@@ -743,13 +751,12 @@ pub fn approach_cue(observations: &[Observation]) -> Option<f64> {
     if n < 2 || observations.iter().any(|o| o.area == 0) {
         return None;
     }
+    // The frame offsets from their mean sum to 0, so the slope needs no mean of the logs.
     let t_mean = (n - 1) as f64 / 2.0;
-    let logs: Vec<f64> = observations.iter().map(|o| (o.area as f64).ln()).collect();
-    let l_mean = logs.iter().sum::<f64>() / n as f64;
     let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (t, l) in logs.iter().enumerate() {
+    for (t, o) in observations.iter().enumerate() {
         let dt = t as f64 - t_mean;
-        sxy += dt * (l - l_mean);
+        sxy += dt * (o.area as f64).ln();
         sxx += dt * dt;
     }
     Some(0.5 * sxy / sxx * (n - 1) as f64)
@@ -766,6 +773,29 @@ pub fn facing_camera(frames: &[FrameResult]) -> f64 {
         .map(|f| f.estimate.heading[0].to_radians().cos())
         .sum::<f64>()
         / frames.len() as f64
+}
+
+/// Whether `frames` face the way of travel that the approach cue `cue` shows (the sign of
+/// [`facing_camera`] that of the cue).
+fn faces_travel(frames: &[FrameResult], cue: f64) -> bool {
+    facing_camera(frames) * cue > 0.0
+}
+
+/// The cue the approach check acts on ([`TrackParams::approach_check`]): `None` where it is
+/// off or [`approach_cue`] stays below [`APPROACH_MIN_LOG_SCALE`].
+fn applied_cue(params: &TrackParams, observations: &[Observation]) -> Option<f64> {
+    if !params.approach_check {
+        return None;
+    }
+    approach_cue(observations).filter(|c| c.abs() >= APPROACH_MIN_LOG_SCALE)
+}
+
+/// What the approach check with cue `cue` records for `frames`.
+fn approach_of(frames: &[FrameResult], cue: f64) -> ApproachCheck {
+    ApproachCheck {
+        log_scale_change: cue,
+        agreed: faces_travel(frames, cue),
+    }
 }
 
 /// The least yaw between a track's first frame and its depth twin for which [`twin_pass`]
@@ -946,12 +976,11 @@ pub fn combine_tracks(
     // face it at a summed cost within `APPROACH_COST_MARGIN` of the lowest, the choice is
     // among those.
     let mut eligible = costs.clone();
-    if let Some(c) = approach_cue(observations)
-        .filter(|c| params.approach_check && c.abs() >= APPROACH_MIN_LOG_SCALE)
-    {
+    let cue = applied_cue(params, observations);
+    if let Some(c) = cue {
         let low = costs.iter().copied().fold(f64::INFINITY, f64::min);
         for (e, t) in eligible.iter_mut().zip(&tracks) {
-            if facing_camera(&t.frames) * c <= 0.0 || *e > low * (1.0 + APPROACH_COST_MARGIN) {
+            if !faces_travel(&t.frames, c) || *e > low * (1.0 + APPROACH_COST_MARGIN) {
                 *e = f64::INFINITY;
             }
         }
@@ -967,6 +996,7 @@ pub fn combine_tracks(
             fuse_agreeing(subspace, params, observations, &others, &mut best.frames)?;
     }
     count_work(&mut best.frames, &others);
+    best.approach = cue.map(|c| approach_of(&best.frames, c));
     best.track_costs = costs;
     best.track_roughness = rough;
     best.chosen_track = chosen;
