@@ -350,6 +350,33 @@ fn bench_outline_prints_figures() {
 }
 
 #[test]
+fn bench_outline_reports_the_kernel_evaluations_of_one_outline() {
+    // The mean over the motion's frames, as the library counts them (not summed over the
+    // timed rounds, which repeat frames).
+    use haga::mocap::{Motion, Skeleton};
+    use haga::render::{OutlineBuffers, OutlineModel, OutlineParams};
+    let data = haga::data::locate_data(None).unwrap();
+    let skel = Skeleton::from_asf_file(data.join("cmu/07.asf")).unwrap();
+    let walk = Motion::from_amc_file(data.join("cmu/07_01.amc"), &skel).unwrap();
+    let model = OutlineModel::new(&skel, OutlineParams::default());
+    let mut buf = OutlineBuffers::default();
+    let mut evals = 0;
+    for p in &walk.frames {
+        model.outline(p, &mut buf).unwrap();
+        evals += buf.evaluations;
+    }
+    let want = format!(
+        "kernel evaluations    {:.0} per outline",
+        evals as f64 / walk.len() as f64
+    );
+    haga()
+        .args(["bench", "outline", "--seconds", "0.2"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(want));
+}
+
+#[test]
 fn bench_estimate_prints_figures_and_checks_that_pairs_change_nothing() {
     haga()
         .args([

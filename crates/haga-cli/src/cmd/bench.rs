@@ -184,15 +184,11 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             };
             let model = OutlineModel::new(&skel, params);
             let mut buf = OutlineBuffers::default();
-            let mut evals = 0usize;
-            let mut grid = 0usize;
-            let mut failures = 0usize;
-            // Warm up, then measure.
-            for p in motion.frames.iter().take(50) {
-                let _ = model.outline(p, &mut buf);
-            }
-            let (n, t) = time_for(seconds, |i| {
-                match model.outline(&motion.frames[i % motion.len()], &mut buf) {
+            // The grid and kernel figures, once per frame (outside the timed rounds, which
+            // repeat frames a varying number of times).
+            let (mut evals, mut grid, mut failures) = (0usize, 0usize, 0usize);
+            for p in &motion.frames {
+                match model.outline(p, &mut buf) {
                     Ok(_) => {
                         evals += buf.evaluations;
                         let (nx, ny, _, _) = buf.field();
@@ -200,6 +196,10 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
                     }
                     Err(_) => failures += 1,
                 }
+            }
+            let outlined = (motion.len() - failures).max(1) as f64;
+            let (n, t) = time_for(seconds, |i| {
+                let _ = model.outline(&motion.frames[i % motion.len()], &mut buf);
             });
             let per = t.as_secs_f64() / n as f64;
             let renderer = SilhouetteRenderer::new(&skel);
@@ -218,11 +218,11 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             );
             outln!(out, "  outlines per second   {:.0}", 1.0 / per);
             outln!(out, "  time per outline      {:.1} µs", per * 1e6);
-            outln!(out, "  grid nodes (mean)     {:.0}", grid as f64 / n as f64);
+            outln!(out, "  grid nodes (mean)     {:.0}", grid as f64 / outlined);
             outln!(
                 out,
                 "  kernel evaluations    {:.0} per outline",
-                evals as f64 / n as f64
+                evals as f64 / outlined
             );
             outln!(out, "  failed outlines       {failures}");
             outln!(
