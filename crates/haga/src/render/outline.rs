@@ -210,6 +210,8 @@ pub struct OutlineBuffers {
     pub evaluations: usize,
     /// Per-bone table of the erf pair along the bone (working memory).
     along: Vec<f32>,
+    /// The same table as (value, rise to the next entry) per cell (working memory).
+    pairs: Vec<[f32; 2]>,
     /// The segments' lengths (working memory of the resampling).
     lengths: Vec<f64>,
     /// Per grid row, one bit per node: above the iso level (working memory of the marching
@@ -430,7 +432,17 @@ impl OutlineModel {
             along[k] = e;
             along[m - k] = e;
         }
-        let along = &buf.along;
+        // Each cell's start value and rise, so that a node reads one entry.
+        let pairs = &mut buf.pairs;
+        pairs.clear();
+        pairs.extend(buf.along.windows(2).map(|w| [w[0], w[1] - w[0]]));
+        let pairs = &buf.pairs;
+        // Per bone, the steps along a grid row: of s, of the signed distance from the line,
+        // of the Gaussian's ratio (r ← r·q) and of the table coordinate.
+        let ds = h * ux;
+        let dhh = h * uy;
+        let q = t.exp_neg(2.0 * inv2s2 * dhh * dhh);
+        let dtau = (ds * inv_step * FIX) as i64;
         for j in j0..=j1 {
             let qy = origin[1] + j as f32 * h - ay;
             // The nodes of this row that can lie within `reach` of the segment: inside the band
@@ -468,17 +480,13 @@ impl OutlineModel {
             // the Gaussian factor follows the recurrence e ← e·r, r ← r·q (no exp per node),
             // and the erf pair is 2 (within 4e-4) wherever both ends are > 3.5σ away.
             let sv = qx * ux + qy * uy;
-            let ds = h * ux;
             let hh0 = qx * uy - qy * ux;
-            let dhh = h * uy;
             let k = inv2s2;
             let mut e = t.exp_neg(k * hh0 * hh0);
             let e1 = t.exp_neg(k * (hh0 + dhh) * (hh0 + dhh));
             let mut r = if e > 0.0 { e1 / e } else { 0.0 };
-            let q = t.exp_neg(2.0 * k * dhh * dhh);
             // Table coordinate in 16.16 fixed point: integer steps along the row.
             let mut tau = ((sv - s_min) * inv_step * FIX) as i64;
-            let dtau = (ds * inv_step * FIX) as i64;
             for f in row.iter_mut() {
                 // A node above SATURATED stays inside whatever else is added (every term is
                 // positive): skip it.
@@ -486,7 +494,8 @@ impl OutlineModel {
                     let t = tau.clamp(0, last_fix);
                     let k = (t >> 16) as usize;
                     let w = (t & 0xFFFF) as f32 * (1.0 / FIX);
-                    let erfs = along[k] + w * (along[k + 1] - along[k]);
+                    let [a, d] = pairs[k];
+                    let erfs = a + w * d;
                     *f += amp * e * erfs;
                 }
                 e *= r;
