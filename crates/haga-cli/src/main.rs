@@ -28,7 +28,9 @@ enum Command {
     /// Describe an ASF skeleton (and optionally an AMC motion): bones, DOFs, frames.
     Info(cmd::info::Args),
     /// Convert an ASF/AMC motion to BVH (Y up, centimetres, ZYX rotation channels).
-    ExportBvh(cmd::export_bvh::Args),
+    ExportBvh(cmd::export::Args),
+    /// Write an ASF/AMC motion's joint angles as CSV (one row per frame, one column per DOF).
+    ExportCsv(cmd::export::Args),
     /// Learn a motion subspace (PCA + k-means key poses) from mocap and write a model file.
     Learn(cmd::learn::Args),
     /// Figures of a model (PNG and SVG).
@@ -65,7 +67,8 @@ fn main() -> ExitCode {
     let ctx = cmd::Context::new(cli.data.clone());
     let result = match cli.command {
         Command::Info(a) => cmd::info::run(&ctx, a),
-        Command::ExportBvh(a) => cmd::export_bvh::run(&ctx, a),
+        Command::ExportBvh(a) => cmd::export::run(&ctx, a, cmd::export::Format::Bvh),
+        Command::ExportCsv(a) => cmd::export::run(&ctx, a, cmd::export::Format::Csv),
         Command::Learn(a) => cmd::learn::run(&ctx, a),
         Command::Plot(a) => cmd::plot::run(&ctx, a),
         Command::Render(a) => cmd::render::run(&ctx, a),

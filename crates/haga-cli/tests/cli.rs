@@ -88,6 +88,57 @@ fn export_bvh_writes_a_bvh_that_parses() {
 }
 
 #[test]
+fn export_csv_writes_the_amc_values_under_their_dof_names() {
+    use haga::mocap::{Motion, Skeleton};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("walk.csv");
+    haga()
+        .args([
+            "export-csv",
+            "--asf",
+            "07.asf",
+            "--amc",
+            "07_01.amc",
+            "--fps",
+            "60",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("316 frames at 60 Hz, 62 DOFs"));
+    let data = haga::data::locate_data(None).unwrap();
+    let skel = Skeleton::from_asf_file(data.join("cmu/07.asf")).unwrap();
+    let walk = Motion::from_amc_file(data.join("cmu/07_01.amc"), &skel).unwrap();
+    let text = std::fs::read_to_string(&out).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 317);
+    let col = |name: &str| rows[0].iter().position(|&h| h == name).unwrap();
+    let knee = skel
+        .joint_dofs()
+        .iter()
+        .position(|e| e.name == "rtibia.rx")
+        .unwrap();
+    for (k, p) in walk.frames.iter().enumerate().step_by(50) {
+        let row = &rows[k + 1];
+        assert_eq!(row[0].parse::<usize>().unwrap(), k + 1);
+        assert_eq!(row[1].parse::<f64>().unwrap(), k as f64 / 60.0);
+        assert_eq!(
+            row[col("rtibia.rx")].parse::<f64>().unwrap(),
+            p.joints[knee]
+        );
+        assert_eq!(
+            row[col("root.ry")].parse::<f64>().unwrap(),
+            p.root_rotation[1]
+        );
+        assert_eq!(
+            row[col("root.tz")].parse::<f64>().unwrap(),
+            p.root_translation[2]
+        );
+    }
+}
+
+#[test]
 fn bad_input_exits_2_names_file_and_line_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let data = haga::data::locate_data(None).unwrap();

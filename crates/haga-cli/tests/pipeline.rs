@@ -387,6 +387,24 @@ fn estimate_track_and_eval_work_end_to_end() {
     let csv = std::fs::read_to_string(d.join("t1/track.csv")).unwrap();
     assert_eq!(csv.lines().count(), 11);
     assert!(csv.starts_with("frame,cost,evaluations,milliseconds,yaw_deg"));
+    // The joint angles as CSV: track.amc's values, one row per frame.
+    let angles = std::fs::read_to_string(d.join("t1/joint_angles.csv")).unwrap();
+    let skel = haga::mocap::Skeleton::from_asf_file(
+        haga::data::locate_data(None).unwrap().join("cmu/07.asf"),
+    )
+    .unwrap();
+    let amc = haga::mocap::Motion::from_amc_file(d.join("t1/track.amc"), &skel).unwrap();
+    let rows: Vec<Vec<f64>> = angles
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 10);
+    for (row, p) in rows.iter().zip(&amc.frames) {
+        assert_eq!(row.len(), 2 + 62);
+        assert_eq!(&row[5..8], &p.root_rotation[..]);
+        assert_eq!(&row[8..], &p.joints[..]);
+    }
     // Evaluation with the reference rows; the tracker must beat the mean pose here.
     haga()
         .args(["eval", "--asf", "07.asf", "--truth"])

@@ -186,7 +186,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let (fps, evals, reinit, flips) = tracked.figures();
     outln!(
         text,
-        "3. tracked them at {fps:.1} frames per second ({evals:.0} evaluations per frame, {}, {}; smoothed over σ = {sigma:.2} frames): {}/track.amc, track.bvh, track.csv, overlays/",
+        "3. tracked them at {fps:.1} frames per second ({evals:.0} evaluations per frame, {}, {}; smoothed over σ = {sigma:.2} frames): {}/track.amc, track.bvh, joint_angles.csv, track.csv, overlays/",
         super::counted(reinit, "re-initialisation", "re-initialisations"),
         super::counted(flips, "flip", "flips"),
         track_dir.display()

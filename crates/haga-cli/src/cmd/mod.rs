@@ -5,7 +5,7 @@ pub mod demo;
 pub mod estimate;
 pub mod eval;
 pub mod experiment;
-pub mod export_bvh;
+pub mod export;
 pub mod info;
 pub mod learn;
 pub mod plot;

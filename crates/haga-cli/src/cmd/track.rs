@@ -28,7 +28,8 @@ pub struct Args {
     /// `haga render`.
     #[arg(long, value_name = "DIR")]
     frames: PathBuf,
-    /// Output folder: track.amc, track.bvh, track.csv, summary.json, overlays/.
+    /// Output folder: track.amc, track.bvh, joint_angles.csv, track.csv, summary.json,
+    /// overlays/.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
     /// Seed of the search.
@@ -540,7 +541,7 @@ pub fn adaptation_json(model: &MotionSubspace, a: &Adaptation) -> serde_json::Va
     })
 }
 
-/// Writes track.amc, track.bvh, track.csv and summary.json into `out`.
+/// Writes track.amc, track.bvh, joint_angles.csv, track.csv and summary.json into `out`.
 pub fn write_track_outputs(
     out: &Path,
     model: &MotionSubspace,
@@ -558,6 +559,10 @@ pub fn write_track_outputs(
     write_output(
         &out.join("track.bvh"),
         to_bvh_string(&model.skeleton, &motion, opts)?.as_bytes(),
+    )?;
+    write_output(
+        &out.join("joint_angles.csv"),
+        haga::mocap::csv::to_csv_string(&model.skeleton, &motion)?.as_bytes(),
     )?;
     let m = model.dim();
     let mut csv = String::from(
@@ -901,7 +906,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     }
     outln!(
         text,
-        "wrote {}/track.amc, track.bvh, track.csv, summary.json{}",
+        "wrote {}/track.amc, track.bvh, joint_angles.csv, track.csv, summary.json{}",
         args.out.display(),
         if want_overlays { ", overlays/" } else { "" }
     );

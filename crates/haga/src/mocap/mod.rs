@@ -6,12 +6,14 @@
 //! * [`Motion`] of [`Pose`]s: a parsed AMC file; a pose is the root translation, the global
 //!   rotation (root rx, ry, rz) and the joint-DOF vector (56 values for CMU skeletons).
 //! * [`bvh::to_bvh_string`]: BVH for Blender and other tools (Y up, centimetres).
+//! * [`csv::to_csv_string`]: one row per frame, one column per DOF, in the AMC's units.
 //!
 //! Every parse error is a [`MocapError`] naming the file and 1-based line.
 
 mod amc;
 mod asf;
 pub mod bvh;
+pub mod csv;
 mod error;
 mod mirror;
 mod skeleton;
