@@ -351,6 +351,25 @@ fn estimate_track_and_eval_work_end_to_end() {
     // by 2.1° (about 0.05 s), the same time at any frame rate.
     assert!((sigma("t1") - 1.5).abs() < 0.05, "σ {}", sigma("t1"));
     assert_eq!(sigma("raw"), 0.0);
+    // Another optimizer for the initialisation: recorded, and a different track.
+    assert_eq!(summary("t1")["init_optimizer"], "haga");
+    track(
+        d,
+        "frames",
+        "ri",
+        &[
+            "--threads",
+            "1",
+            "--seed",
+            "3",
+            "--init-optimizer",
+            "random",
+        ],
+    )
+    .success();
+    assert_eq!(summary("ri")["init_optimizer"], "random");
+    assert_ne!(a, std::fs::read(d.join("ri/track.amc")).unwrap());
+    track(d, "frames", "bad", &["--init-optimizer", "simplex"]).code(2);
     let args = ["--init-budget", "300", "--no-overlays", "--fps", "120"];
     track(d, "frames", "f120", &args).success();
     assert!((sigma("f120") - 4.0 * sigma("t1")).abs() < 1e-9);

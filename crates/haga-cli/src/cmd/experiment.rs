@@ -771,7 +771,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
     let mut md = String::new();
     outln!(
         md,
-        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{} ({} pass{}{}, temporal prior {}{}){}, smoothed over σ = {:.2} / {:.2} frames (walking / running); walking model from {} (m = {}, {} training poses scanned), running model from {} (m = {}, {} scanned).{}\n",
+        "Tracking (Table 4 setting): every {} frames ({} Hz), noise {}, {} seeds per row, {} tracker{} (initialised by `{}` with {} evaluations; {} pass{}{}, temporal prior {}{}){}, smoothed over σ = {:.2} / {:.2} frames (walking / running); walking model from {} (m = {}, {} training poses scanned), running model from {} (m = {}, {} scanned).{}\n",
         a.every,
         haga::mocap::CMU_FRAME_RATE / a.every as f64,
         a.noise,
@@ -786,6 +786,8 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
         } else {
             ""
         },
+        eff.init.optimizer.name(),
+        eff.init.budget,
         passes,
         if passes == 1 { "" } else { "es" },
         if fuse > 0.0 {
@@ -1007,7 +1009,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
             "paper_mode": a.paper, "adapt": a.adapt, "temporal_prior": eff.temporal_prior,
             "passes": passes, "fuse_deg": fuse, "camera_distance": a.body.camera_distance, "body_part_scale": eff.init.fitness.outline.part_scale,
             "turned_start": eff.turned_start, "twin_start": eff.twin_start, "tracks": tracks, "fuse_tracks": eff.fuse_tracks, "tie_margin": eff.tie_margin, "twin_pass": eff.twin_pass && !a.adapt,
-            "smoothing_sigma_frames": {"walking": sigma_walk, "running": sigma_run}, "relabel_switch_deg": relabel, "init_budget": eff.init.budget,
+            "smoothing_sigma_frames": {"walking": sigma_walk, "running": sigma_run}, "relabel_switch_deg": relabel, "init_budget": eff.init.budget, "init_optimizer": eff.init.optimizer.name(),
             "lambda": eff.lambda, "mu": eff.mu, "generations": eff.generations, "scan_spacing_deg": eff.scan_spacing_deg, "flip_margin": super::track::margin_json(eff.flip_margin), "flip_frames": eff.flip_frames, "scan_poses": {"walking": scanned[0], "running": scanned[1]}, "models": a.models, "walk_trials": trial_list(walk_trials),
             "run_trials": trial_list(run_trials), "threads": rayon::current_num_threads(), "rows": rows,
         }),

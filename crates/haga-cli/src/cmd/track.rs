@@ -128,9 +128,14 @@ pub struct SearchArgs {
     /// AGA generations per frame.
     #[arg(long)]
     pub generations: Option<usize>,
-    /// Evaluations of the HAGA initialisation (and re-initialisations).
+    /// Evaluations of the initialisation (and re-initialisations).
     #[arg(long)]
     pub init_budget: Option<usize>,
+    /// Optimizer of the initialisation and re-initialisations: haga (the paper's, default),
+    /// aga, cmaes, apf or random, at the same budget (`--init-budget`) and restarts; for
+    /// comparing initialisations, since every other step of the tracker stays the same.
+    #[arg(long, value_name = "OPTIMIZER")]
+    pub init_optimizer: Option<haga::estimate::OptimizerKind>,
     /// Weight of the temporal prior: candidates are selected by their cost plus this × their
     /// mean squared distance from the frame's prediction in step lengths (0: off; default
     /// 0.5, `--paper` 0).
@@ -238,6 +243,7 @@ pub fn track_params(paper: bool, fps: f64, search: &SearchArgs) -> TrackParams {
     p.mu = search.mu.unwrap_or(p.mu);
     p.generations = search.generations.unwrap_or(p.generations);
     p.init.budget = search.init_budget.unwrap_or(p.init.budget);
+    p.init.optimizer = search.init_optimizer.unwrap_or(p.init.optimizer);
     p.temporal_prior = search.temporal_prior.unwrap_or(p.temporal_prior);
     p.passes = search.passes.unwrap_or(p.passes);
     p.fuse_deg = search.fuse_deg.unwrap_or(p.fuse_deg);
@@ -753,6 +759,8 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         "relabel_switch_deg": relabel,
         "camera_distance_body_heights": params.init.fitness.outline.distance,
         "body_part_scale": params.init.fitness.outline.part_scale,
+        "init_optimizer": params.init.optimizer.name(),
+        "init_budget": params.init.budget,
         "scan_spacing_deg": params.scan_spacing_deg,
         "flip_margin": margin_json(params.flip_margin),
         "flip_frames": params.flip_frames,
