@@ -6,7 +6,8 @@
 //! …, `lfemur.rx`, …), in the AMC file's order. Values are in the AMC's units and
 //! conventions: the root translation in ASF units (`Skeleton::units`), every angle in degrees,
 //! each bone's rotation about the axes of its ASF `axis` frame, the root's composed in its
-//! `order`. `frame` counts from 1 as in AMC files; `time_s` is `(frame − 1) / frame_rate`.
+//! `order`. `frame` counts from 1 as in AMC files; `time_s` is `(frame − 1) / frame_rate`
+//! (the motion's rate, or the CMU capture rate where that is not a positive number).
 //! Numbers print in their shortest exact form, so the file reads back to the same values.
 
 use super::{Channel, MocapError, Motion, Skeleton};
