@@ -670,8 +670,10 @@ pub fn twin_pass<R: Rng + ?Sized>(
     } else {
         combined.kept_cost() * (1.0 - params.tie_margin)
     };
-    let fits = |out: &[FrameResult]| {
-        PassSummary::of(out, false).summed_cost < limit
+    // A pass qualifies below the cost limit and, with the approach check, facing the way
+    // of travel; each pass's summary is taken once, as it is run.
+    let fits = |out: &[FrameResult], summary: &PassSummary| {
+        summary.summed_cost < limit
             && approach.is_none_or(|a| faces_travel(out, a.log_scale_change))
     };
     tracker.set_state([x[0], x[1], x[2]], &x[3..]);
@@ -682,7 +684,8 @@ pub fn twin_pass<R: Rng + ?Sized>(
         rng,
         &mut progress,
     )?];
-    if forced && !fits(&tried[0]) {
+    let mut summaries = vec![PassSummary::of(&tried[0], false)];
+    if forced && !fits(&tried[0], &summaries[0]) {
         // The twin's pass turned back (or cost too much): the track's first frame turned
         // by 180° about the vertical, with the same joint angles, is the other reading that
         // faces the other way.
@@ -690,28 +693,25 @@ pub fn twin_pass<R: Rng + ?Sized>(
         turned[0] += 180.0;
         let mut t = Tracker::new(subspace, params.clone())?;
         t.set_state([turned[0], turned[1], turned[2]], &turned[3..]);
-        tried.push(run_pass(
-            &mut t,
-            &observations[..n],
-            false,
-            rng,
-            &mut progress,
-        )?);
+        let out = run_pass(&mut t, &observations[..n], false, rng, &mut progress)?;
+        summaries.push(PassSummary::of(&out, false));
+        tried.push(out);
     }
     // The cheapest pass that qualifies (the twin's on a tie).
     let best = (0..tried.len())
-        .filter(|&k| fits(&tried[k]))
+        .filter(|&k| fits(&tried[k], &summaries[k]))
         .min_by(|&a, &b| {
-            let cost = |k: usize| PassSummary::of(&tried[k], false).summed_cost;
-            cost(a).total_cmp(&cost(b))
+            summaries[a]
+                .summed_cost
+                .total_cmp(&summaries[b].summed_cost)
         });
     let Some(best) = best else {
         count_work(&mut combined.frames, &tried);
-        combined.twin_pass = Some(PassSummary::of(&tried[0], false));
+        combined.twin_pass = Some(summaries.swap_remove(0));
         return Ok(combined);
     };
     let out = tried.swap_remove(best);
-    let summary = PassSummary::of(&out, false);
+    let summary = summaries.swap_remove(best);
     count_work(&mut combined.frames, &tried);
     let mut won = further_passes(subspace, params, observations, out, rng, progress)?;
     count_work(&mut won.frames, std::slice::from_ref(&combined.frames));
