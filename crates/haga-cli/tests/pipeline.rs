@@ -266,8 +266,17 @@ fn estimate_track_and_eval_work_end_to_end() {
     let csv_mirrored = |out: &str| -> usize {
         let text = std::fs::read_to_string(d.join(out).join("track.csv")).unwrap();
         let mut lines = text.lines();
-        assert!(lines.next().unwrap().ends_with(",reinit,flipped,mirrored"));
-        lines.filter(|l| l.ends_with(",1")).count()
+        assert!(
+            lines
+                .next()
+                .unwrap()
+                .ends_with(",reinit,flipped,mirrored,observed")
+        );
+        // Every frame had a silhouette; `mirrored` is the column before.
+        lines
+            .inspect(|l| assert!(l.ends_with(",1")))
+            .filter(|l| l.ends_with(",1,1"))
+            .count()
     };
     assert_eq!(s["relabel_switch_deg"], 2.0);
     let relabelled = s["relabelled_frames"].as_u64().unwrap() as usize;
@@ -517,4 +526,139 @@ fn pipeline_commands_reject_bad_input_with_exit_code_2() {
         .assert()
         .code(2)
         .stderr(predicate::str::contains("frames"));
+}
+
+/// Writes a `w`×`h` mask whose foreground is the `size`×`size` square at the top left (none
+/// for 0).
+fn write_mask(path: &Path, (w, h): (u32, u32), size: u32) {
+    let img = image::GrayImage::from_fn(w, h, |x, y| {
+        image::Luma([if x < size && y < size { 255 } else { 0 }])
+    });
+    img.save(path).unwrap();
+}
+
+#[test]
+fn track_fills_frames_without_a_silhouette_and_starts_afresh_after_a_long_gap() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    learn_walk(&d.join("walk.json"));
+    // 30 frames of 07_02 at 30 Hz: frame 5 empty (stepped across), frames 12–16 empty
+    // (longer than --max-gap 3: a new segment), frame 25 a 5×5 blob (under --min-area).
+    haga()
+        .args(["render", "--asf", "07.asf", "--amc", "07_02.amc"])
+        .args([
+            "--frames", "1..120", "--every", "4", "--noise", "1", "--out",
+        ])
+        .arg(d.join("frames"))
+        .assert()
+        .success();
+    let frame = |k: usize| d.join(format!("frames/frame_{k:05}.png"));
+    let size = image::open(frame(1)).unwrap().to_luma8().dimensions();
+    let missing = [5, 12, 13, 14, 15, 16, 25];
+    for k in missing {
+        write_mask(&frame(k), size, if k == 25 { 5 } else { 0 });
+    }
+    track(d, "frames", "out", &[])
+        .success()
+        .stdout(predicate::str::contains("tracked 23 of 30 frames"))
+        .stdout(predicate::str::contains(
+            "no foreground (no pixel above the threshold 127) on frames 5, 12–16; \
+             a silhouette under --min-area 100 pixels on frame 25",
+        ))
+        .stdout(predicate::str::contains("frames 1–11, 17–30"));
+    let out = d.join("out");
+    // One output frame per input frame; the missing ones flagged, without a cost.
+    let skel = haga::mocap::Skeleton::from_asf_file(
+        haga::data::locate_data(None).unwrap().join("cmu/07.asf"),
+    )
+    .unwrap();
+    let amc = haga::mocap::Motion::from_amc_file(out.join("track.amc"), &skel).unwrap();
+    assert_eq!(amc.len(), 30);
+    let csv = std::fs::read_to_string(out.join("track.csv")).unwrap();
+    for (k, line) in csv.lines().skip(1).enumerate() {
+        let k = k + 1;
+        let fields: Vec<&str> = line.split(',').collect();
+        let gone = missing.contains(&k);
+        assert_eq!(fields.last() == Some(&"0"), gone, "frame {k}: {line}");
+        assert_eq!(fields[1].is_empty(), gone, "frame {k}: {line}");
+        assert_eq!(
+            out.join(format!("overlays/frame_{k:05}.png")).exists(),
+            !gone
+        );
+    }
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        (s["frames"].as_u64(), s["tracked_frames"].as_u64()),
+        (Some(30), Some(23))
+    );
+    let listed: Vec<(u64, &str)> = s["unobserved_frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|u| (u["frame"].as_u64().unwrap(), u["reason"].as_str().unwrap()))
+        .collect();
+    assert_eq!(listed.len(), 7);
+    assert_eq!(listed[0], (5, "no foreground"));
+    assert_eq!(listed[6], (25, "too small"));
+    assert_eq!(s["unobserved_frames"][6]["area_pixels"], 25);
+    let segments = s["segments"].as_array().unwrap();
+    let ranges: Vec<(u64, u64)> = segments
+        .iter()
+        .map(|g| {
+            (
+                g["first_frame"].as_u64().unwrap(),
+                g["last_frame"].as_u64().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(ranges, [(1, 11), (17, 30)]);
+    // The summed costs are the segments' sums, pass by pass.
+    for p in 0..2 {
+        let cost = |v: &serde_json::Value| v["passes"][p]["summed_cost"].as_f64().unwrap();
+        let sum = cost(&segments[0]) + cost(&segments[1]);
+        assert!((cost(&s) - sum).abs() < 1e-9 * sum);
+    }
+    // The tracked frames stay near the truth (same subject: about 3°).
+    let eval = haga()
+        .args(["eval", "--asf", "07.asf", "--truth"])
+        .arg(d.join("frames/truth_camera.amc"))
+        .arg("--estimate")
+        .arg(out.join("track.amc"))
+        .arg("--json")
+        .arg(d.join("eval.json"))
+        .assert()
+        .success();
+    drop(eval);
+    let e: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("eval.json")).unwrap()).unwrap();
+    let per_frame: Vec<f64> = e["per_frame_deg"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let tracked: Vec<f64> = (1..=30)
+        .filter(|k| !missing.contains(k))
+        .map(|k| per_frame[k - 1])
+        .collect();
+    let mean = tracked.iter().sum::<f64>() / tracked.len() as f64;
+    assert!(mean < 5.0, "tracked frames' error {mean}°");
+    // Strict: the first such frame is an error naming the file, and nothing is written.
+    track(d, "frames", "strict", &["--empty-frames", "error"])
+        .code(2)
+        .stderr(predicate::str::contains("frame_00005.png"))
+        .stderr(predicate::str::contains("no foreground"));
+    assert!(!d.join("strict/track.amc").exists());
+    // No silhouette anywhere.
+    std::fs::create_dir_all(d.join("blank")).unwrap();
+    for k in 1..=3 {
+        write_mask(&d.join(format!("blank/frame_{k:05}.png")), size, 0);
+    }
+    track(d, "blank", "none", &[])
+        .code(2)
+        .stderr(predicate::str::contains(
+            "none of the 3 frames has a silhouette",
+        ));
+    assert!(!d.join("none/track.amc").exists());
 }

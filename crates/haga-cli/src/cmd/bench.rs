@@ -436,9 +436,11 @@ fn track(ctx: &Context, a: &TrackArgs) -> Result<Outcome> {
                 params.clone(),
                 seed,
                 n,
+                super::track::DEFAULT_MAX_GAP,
                 |k| {
                     let t = Instant::now();
                     let o = Observation::from_mask(&seq.masks[k], &ObserveParams::default())
+                        .map(Some)
                         .with_context(|| format!("frame {}", k + 1));
                     observing += t.elapsed();
                     o

@@ -157,12 +157,14 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             params.clone(),
             args.seed,
             seq.masks.len(),
+            super::track::DEFAULT_MAX_GAP,
             |k| {
                 Observation::from_mask(&seq.masks[k], &ObserveParams::default())
+                    .map(Some)
                     .with_context(|| format!("frame {}", k + 1))
             },
-            |_, obs| {
-                sources.push(obs.into());
+            |k, obs| {
+                sources.push(OverlaySource::new(k, obs));
                 Ok(())
             },
         )

@@ -892,7 +892,8 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                             params,
                             seed,
                             obs.len(),
-                            |k| Ok(obs[k].clone()),
+                            super::track::DEFAULT_MAX_GAP,
+                            |k| Ok(Some(obs[k].clone())),
                             |_, _| Ok(()),
                         )
                     })?;

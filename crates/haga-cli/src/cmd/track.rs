@@ -1,6 +1,6 @@
 //! `haga track`: joint angles through a folder of silhouette images (paper §5).
 
-use super::estimate::{load_model, observe};
+use super::estimate::load_model;
 use super::{Context, write_output};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result, bail};
@@ -8,6 +8,7 @@ use haga::mocap::Motion;
 use haga::mocap::bvh::{BvhOptions, to_bvh_string};
 use haga::render::overlay::pose_overlay;
 use haga::render::{OutlineBuffers, OutlineModel};
+use haga::shape::ShapeError;
 use haga::subspace::MotionSubspace;
 use haga::track::{
     AdaptDofs, AdaptParams, Adaptation, FrameResult, MultiPass, PassSummary, TrackParams,
@@ -44,6 +45,20 @@ pub struct Args {
     /// Foreground threshold of mask images (0–255; not used with a background).
     #[arg(long, default_value_t = 127)]
     mask_threshold: u8,
+    /// Frames without a usable silhouette (no foreground, all foreground, or a largest
+    /// component under `--min-area` pixels): `fill` tracks the other frames and
+    /// interpolates these (track.csv's `observed` column 0, summary.json's
+    /// `unobserved_frames`); `error` stops at the first.
+    #[arg(long, default_value = "fill", value_parser = ["fill", "error"])]
+    empty_frames: String,
+    /// The smallest silhouette tracked, in pixels of its largest connected component.
+    #[arg(long, default_value_t = 100, value_name = "PIXELS")]
+    min_area: usize,
+    /// The longest run of frames without a silhouette that the tracker steps across; after
+    /// a longer one the rest is tracked afresh, from a new initialisation (not with
+    /// `--adapt`, which steps across every gap).
+    #[arg(long, default_value_t = DEFAULT_MAX_GAP, value_name = "FRAMES")]
+    max_gap: usize,
     /// Skip the overlay images.
     #[arg(long)]
     no_overlays: bool,
@@ -90,6 +105,9 @@ pub struct Args {
     #[command(flatten)]
     background: super::segment::BackgroundArgs,
 }
+
+/// `haga track --max-gap`'s default.
+pub const DEFAULT_MAX_GAP: usize = 3;
 
 /// The image files of a folder, sorted by name.
 pub fn frame_files(dir: &Path) -> Result<Vec<PathBuf>> {
@@ -306,14 +324,19 @@ pub fn finish_track(
     Ok(())
 }
 
-/// One frame's CSV row.
+/// One frame's CSV row (the cost empty on a frame without a silhouette).
 fn csv_row(frame: usize, r: &FrameResult) -> String {
     let e = &r.estimate;
     let coords: Vec<String> = e.coords.iter().map(|c| format!("{c:.6}")).collect();
+    let cost = if r.observed {
+        format!("{:.6}", e.cost)
+    } else {
+        String::new()
+    };
     format!(
-        "{},{:.6},{},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{}\n",
+        "{},{},{},{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{}\n",
         frame,
-        e.cost,
+        cost,
         e.evaluations,
         r.millis,
         e.heading[0],
@@ -325,7 +348,8 @@ fn csv_row(frame: usize, r: &FrameResult) -> String {
         coords.join(","),
         u8::from(r.reinit),
         u8::from(r.flipped),
-        u8::from(r.mirrored)
+        u8::from(r.mirrored),
+        u8::from(r.observed)
     )
 }
 
@@ -339,6 +363,9 @@ pub struct Tracked {
     pub seconds: f64,
     /// Frames written as their depth twin by the left–right relabelling ([`finish_track`]).
     pub relabelled: usize,
+    /// The segments tracked on their own, where gaps without a silhouette split the sequence
+    /// ([`track_observations`]); empty for one segment.
+    pub segments: Vec<Segment>,
 }
 
 impl Tracked {
@@ -351,79 +378,211 @@ impl Tracked {
     }
 
     /// Frames per second, evaluations per frame, re-initialisations (after the first frame),
-    /// flips.
+    /// flips, all of the tracked frames (those with a silhouette).
     pub fn figures(&self) -> (f64, f64, usize, usize) {
-        let n = self.run.frames.len().max(1) as f64;
-        let evals: usize = self.run.frames.iter().map(|r| r.estimate.evaluations).sum();
-        let reinit = self.run.frames.iter().skip(1).filter(|r| r.reinit).count();
-        let flips = self.run.frames.iter().filter(|r| r.flipped).count();
+        let tracked: Vec<&FrameResult> = self.run.frames.iter().filter(|r| r.observed).collect();
+        let n = tracked.len().max(1) as f64;
+        let evals: usize = tracked.iter().map(|r| r.estimate.evaluations).sum();
+        let reinit = tracked.iter().skip(1).filter(|r| r.reinit).count();
+        let flips = tracked.iter().filter(|r| r.flipped).count();
         (n / self.seconds.max(1e-9), evals as f64 / n, reinit, flips)
     }
 }
 
-/// Tracks observations produced one by one by `next_observation`, with a progress bar;
-/// `each` sees every observation once, in order. With several passes
-/// ([`TrackParams::passes`]) the observations are kept for the passes after the first.
+/// Tracks `count` frames whose observations `next_observation` produces one by one, in
+/// order, with a progress bar; `None` marks a frame without a usable silhouette, which is
+/// skipped and then filled in ([`spread_over_frames`]). A run of more than `max_gap` such
+/// frames ends a segment: the frames after it are tracked afresh, from a new initialisation,
+/// as their own sequence (a tracker that took the gap as one step would have to find the
+/// motion again from a pose the gap has made stale). `each` sees every observation once, in
+/// order, with its frame's index. With several passes ([`TrackParams::passes`]) a segment's
+/// observations are kept for the passes after the first. An error if no frame has a
+/// silhouette.
 pub fn track_observations(
     model: &MotionSubspace,
     params: TrackParams,
     seed: u64,
     count: usize,
-    mut next_observation: impl FnMut(usize) -> Result<haga::shape::Observation> + Send,
+    max_gap: usize,
+    next_observation: impl FnMut(usize) -> Result<Option<haga::shape::Observation>> + Send,
     mut each: impl FnMut(usize, &haga::shape::Observation) -> Result<()>,
 ) -> Result<Tracked> {
-    use rayon::prelude::*;
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let tracks = params.tracks.max(1);
-    let passes = params.passes.max(1) * tracks;
-    let bar = crate::progress::bar(
-        (count * (passes + usize::from(params.twin_pass))) as u64,
-        "tracking",
-    );
+    let per_frame = params.passes.max(1) * params.tracks.max(1) + usize::from(params.twin_pass);
+    let bar = crate::progress::bar((count * per_frame) as u64, "tracking");
     let start = std::time::Instant::now();
+    let mut source = FrameSource {
+        next: next_observation,
+        cursor: 0,
+        count,
+        skipped: 0,
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut segments: Vec<Segment> = Vec::new();
+    let mut observed: Vec<usize> = Vec::with_capacity(count);
+    let mut frames: Vec<FrameResult> = Vec::with_capacity(count);
+    let mut pending = source.next_usable()?;
+    while let Some(first) = pending {
+        let seg = track_segment(
+            model,
+            &params,
+            rng,
+            &mut source,
+            first,
+            max_gap,
+            &bar,
+            per_frame,
+            &mut each,
+        )?;
+        (rng, pending) = (seg.stream, seg.leftover);
+        observed.extend(&seg.observed);
+        frames.extend(seg.run.frames.iter().cloned());
+        segments.push(Segment {
+            first: seg.observed.first().copied().unwrap_or(0),
+            last: seg.observed.last().copied().unwrap_or(0),
+            run: MultiPass {
+                frames: Vec::new(),
+                ..seg.run
+            },
+        });
+    }
+    bar.finish_and_clear();
+    let Some(head) = segments.first() else {
+        bail!("none of the {count} frames has a silhouette to track");
+    };
+    let mut run = merged_runs(head, &segments);
+    run.frames = frames;
+    let mut tracked = Tracked {
+        run,
+        seconds: start.elapsed().as_secs_f64(),
+        relabelled: 0,
+        segments: if segments.len() > 1 {
+            segments
+        } else {
+            Vec::new()
+        },
+    };
+    spread_over_frames(model, &mut tracked, &observed, count)?;
+    Ok(tracked)
+}
+
+/// A sequence's observations as they arrive, the frames without a silhouette skipped.
+struct FrameSource<F> {
+    /// The observation of frame `k`, or `None` without a usable silhouette.
+    next: F,
+    /// The next frame to read.
+    cursor: usize,
+    /// The frames in the sequence.
+    count: usize,
+    /// Frames skipped since the progress bar last counted them.
+    skipped: usize,
+}
+
+impl<F: FnMut(usize) -> Result<Option<haga::shape::Observation>>> FrameSource<F> {
+    /// The next frame with a silhouette, and its index.
+    fn next_usable(&mut self) -> Result<Option<(usize, haga::shape::Observation)>> {
+        while self.cursor < self.count {
+            let k = self.cursor;
+            self.cursor += 1;
+            if let Some(obs) = (self.next)(k)? {
+                return Ok(Some((k, obs)));
+            }
+            self.skipped += 1;
+        }
+        Ok(None)
+    }
+}
+
+/// One segment of [`track_observations`] as tracked.
+struct SegmentRun {
+    /// Its frames' indices in the sequence.
+    observed: Vec<usize>,
+    /// Its track.
+    run: MultiPass,
+    /// Track 0's random stream at the end, for the next segment.
+    stream: Xoshiro256PlusPlus,
+    /// The first observation after the gap that ended the segment.
+    leftover: Option<(usize, haga::shape::Observation)>,
+}
+
+/// Tracks the frames from `first` on, up to the end or a gap of more than `max_gap` frames
+/// without a silhouette, with every track and pass of `params` (track 0 on `rng`, as the
+/// library's `track_passes` does).
+#[allow(clippy::too_many_arguments)]
+fn track_segment<F>(
+    model: &MotionSubspace,
+    params: &TrackParams,
+    mut rng: Xoshiro256PlusPlus,
+    source: &mut FrameSource<F>,
+    first: (usize, haga::shape::Observation),
+    max_gap: usize,
+    bar: &indicatif::ProgressBar,
+    per_frame: usize,
+    each: &mut dyn FnMut(usize, &haga::shape::Observation) -> Result<()>,
+) -> Result<SegmentRun>
+where
+    F: FnMut(usize) -> Result<Option<haga::shape::Observation>> + Send,
+{
+    use rayon::prelude::*;
+    let tracks = params.tracks.max(1);
+    let keep_all = params.passes.max(1) * tracks > 1 || params.twin_pass;
     // Every independent track on its own random stream (track 0 on the seed's), all drawn
     // up front: the tracks then step through the frames side by side, in parallel, and give
     // exactly what the library's `track_passes` gives.
-    let seeds = haga::track::track_seeds(&params, &mut rng);
+    let seeds = haga::track::track_seeds(params, &mut rng);
     let mut streams: Vec<Xoshiro256PlusPlus> = std::iter::once(rng)
         .chain(seeds.into_iter().map(haga::track::track_stream))
         .collect();
     let mut kept: Vec<haga::shape::Observation> = Vec::new();
     let mut keep = |obs: haga::shape::Observation| {
-        if passes > 1 || params.twin_pass {
+        if keep_all {
             kept.push(obs);
         }
     };
+    // Whether frame `k` lies beyond a gap that ends the segment, `last` its last frame.
+    let beyond_gap = |k: usize, last: Option<usize>| last.is_some_and(|l| k - l > max_gap + 1);
     // Competing hypotheses need the probe frames up front.
-    let probe = params.probe_len(count);
-    let first = (0..probe)
-        .map(&mut next_observation)
-        .collect::<Result<Vec<_>>>()?;
+    let probe = params.probe_len(source.count - first.0);
+    let mut pending = Some(first);
+    let (mut observed, mut firsts, mut last) = (Vec::new(), Vec::new(), None);
+    while firsts.len() < probe {
+        let Some((k, obs)) = pending.take() else {
+            break;
+        };
+        if beyond_gap(k, last) {
+            pending = Some((k, obs));
+            break;
+        }
+        (last, pending) = (Some(k), source.next_usable()?);
+        observed.push(k);
+        firsts.push(obs);
+    }
     let probes = streams
         .par_iter_mut()
-        .map(|stream| probe_hypotheses(model, &params, &first, stream))
+        .map(|stream| probe_hypotheses(model, params, &firsts, stream))
         .collect::<Result<Vec<_>, _>>()
         .context("tracking the first frames")?;
     let mut trackers = Vec::with_capacity(tracks);
-    let mut frames: Vec<Vec<haga::track::FrameResult>> = Vec::with_capacity(tracks);
+    let mut frames: Vec<Vec<FrameResult>> = Vec::with_capacity(tracks);
     let mut starts = Vec::with_capacity(tracks);
     for p in probes {
         trackers.push(p.tracker);
         frames.push(p.frames);
         starts.push((p.turned, p.twin));
     }
-    for (k, obs) in first.into_iter().enumerate() {
+    for (&k, obs) in observed.iter().zip(firsts) {
         each(k, &obs)?;
         keep(obs);
         bar.inc(tracks as u64);
     }
     // The next frame's observation is prepared while this one is tracked (in order, so a
     // stateful source such as a running background model sees the frames one by one).
-    let mut pending = (probe < count).then(|| next_observation(probe));
-    for k in probe..count {
-        let obs = pending
-            .take()
-            .with_context(|| format!("no observation for frame {}", k + 1))??;
+    let leftover = loop {
+        let Some((k, obs)) = pending.take() else {
+            break None;
+        };
+        if beyond_gap(k, last) {
+            break Some((k, obs));
+        }
         let (r, next) = rayon::join(
             || {
                 trackers
@@ -432,23 +591,26 @@ pub fn track_observations(
                     .map(|(t, stream)| t.step(&obs, stream))
                     .collect::<Result<Vec<_>, _>>()
             },
-            || (k + 1 < count).then(|| next_observation(k + 1)),
+            || source.next_usable(),
         );
-        pending = next;
         let r = r.with_context(|| format!("tracking frame {}", k + 1))?;
+        (last, pending) = (Some(k), next?);
         each(k, &obs)?;
         keep(obs);
+        observed.push(k);
         for (f, r) in frames.iter_mut().zip(r) {
             f.push(r);
         }
         bar.inc(tracks as u64);
-    }
+    };
+    // The skipped frames' share of the bar.
+    bar.inc((std::mem::take(&mut source.skipped) * per_frame) as u64);
     let runs = frames
         .into_par_iter()
         .zip(streams.par_iter_mut())
         .zip(starts)
         .map(|((first, stream), (turned, twin))| {
-            haga::track::further_passes(model, &params, &kept, first, stream, |_| bar.inc(1)).map(
+            haga::track::further_passes(model, params, &kept, first, stream, |_| bar.inc(1)).map(
                 |mut m| {
                     m.turned = turned;
                     m.twin = twin;
@@ -458,25 +620,83 @@ pub fn track_observations(
         })
         .collect::<Result<Vec<_>, _>>()
         .context("tracking the further passes")?;
-    let mut multi = haga::track::combine_tracks(model, &params, &kept, runs)
+    let mut multi = haga::track::combine_tracks(model, params, &kept, runs)
         .context("combining the independent tracks")?;
     if params.twin_pass {
         // On track 0's stream, as `track_passes` does; the bar grows by a pass when the twin
         // wins and gets its own further passes.
-        multi = haga::track::twin_pass(model, &params, &kept, multi, &mut streams[0], |_| {
+        multi = haga::track::twin_pass(model, params, &kept, multi, &mut streams[0], |_| {
             if bar.length().is_some_and(|l| bar.position() >= l) {
-                bar.inc_length(count as u64);
+                bar.inc_length(kept.len() as u64);
             }
             bar.inc(1);
         })
         .context("tracking the depth twin's pass")?;
     }
-    bar.finish_and_clear();
-    Ok(Tracked {
+    Ok(SegmentRun {
+        observed,
         run: multi,
-        seconds: start.elapsed().as_secs_f64(),
-        relabelled: 0,
+        stream: streams.swap_remove(0),
+        leftover,
     })
+}
+
+/// A part of a sequence tracked on its own, between gaps of more than `--max-gap` frames
+/// without a silhouette ([`track_observations`]).
+#[derive(Debug)]
+pub struct Segment {
+    /// Its first and last frame (indices in the sequence, from 0).
+    pub first: usize,
+    /// See `first`.
+    pub last: usize,
+    /// Its track without the frames (which went into the sequence's).
+    pub run: MultiPass,
+}
+
+/// The segments' runs as one, without frames: each pass's and each track's summed costs and
+/// evaluations, and the fused frames, summed over the segments; which pass and track were
+/// kept, the starts, the twin check and the approach check are the first segment's (the
+/// summary lists every segment's).
+fn merged_runs(head: &Segment, segments: &[Segment]) -> MultiPass {
+    let mut run = MultiPass {
+        frames: Vec::new(),
+        ..head.run.clone()
+    };
+    for seg in &segments[1..] {
+        let r = &seg.run;
+        for (p, q) in run.passes.iter_mut().zip(&r.passes) {
+            p.summed_cost += q.summed_cost;
+            p.evaluations += q.evaluations;
+        }
+        for (c, d) in run.track_costs.iter_mut().zip(&r.track_costs) {
+            *c += d;
+        }
+        run.fused += r.fused;
+        run.track_fused += r.track_fused;
+    }
+    run
+}
+
+/// Puts the tracked frames, one per index in `observed` (increasing), at those indices of a
+/// sequence of `count` frames and fills the others in ([`haga::track::fill_gaps`]).
+pub fn spread_over_frames(
+    model: &MotionSubspace,
+    tracked: &mut Tracked,
+    observed: &[usize],
+    count: usize,
+) -> Result<()> {
+    if observed.len() == count {
+        return Ok(());
+    }
+    let mut slots: Vec<Option<FrameResult>> = vec![None; count];
+    for (&k, f) in observed.iter().zip(tracked.run.frames.drain(..)) {
+        if let Some(slot) = slots.get_mut(k) {
+            *slot = Some(f);
+        }
+    }
+    tracked.run.frames = haga::track::fill_gaps(model, slots)
+        .with_context(|| format!("none of the {count} frames has a silhouette to track"))?;
+    Ok(())
 }
 
 /// Adaptation parameters from the `--adapt-*` options.
@@ -526,6 +746,7 @@ pub fn track_adapted_observations(
         },
         seconds: start.elapsed().as_secs_f64(),
         relabelled: 0,
+        segments: Vec::new(),
     };
     Ok((tracked, r.adaptation, r.subspace))
 }
@@ -577,7 +798,7 @@ pub fn write_track_outputs(
     for k in 1..=m {
         csv.push_str(&format!(",x{k}"));
     }
-    csv.push_str(",reinit,flipped,mirrored\n");
+    csv.push_str(",reinit,flipped,mirrored,observed\n");
     for (i, r) in tracked.run.frames.iter().enumerate() {
         csv.push_str(&csv_row(i + 1, r));
     }
@@ -585,6 +806,7 @@ pub fn write_track_outputs(
     let (fps, evals, reinit, flips) = tracked.figures();
     let mut summary = json!({
         "frames": tracked.run.frames.len(),
+        "tracked_frames": tracked.run.frames.iter().filter(|f| f.observed).count(),
         "frames_per_second": fps,
         "evaluations_per_frame": evals,
         "reinitialisations": reinit,
@@ -592,28 +814,24 @@ pub fn write_track_outputs(
         "seconds": tracked.seconds,
         "frame_rate_hz": frame_rate,
         "threads": rayon::current_num_threads(),
-        "passes": tracked.run.passes.iter().map(|p| json!({
-            "direction": p.direction(),
-            "summed_cost": p.summed_cost, "evaluations": p.evaluations,
-        })).collect::<Vec<_>>(),
-        "chosen_pass": tracked.run.chosen,
-        "fused_frames": tracked.run.fused,
-        "turned_start": tracked.run.turned,
-        "twin_start": tracked.run.twin,
-        "tracks": tracked.run.track_costs.len().max(1),
-        "track_costs": tracked.run.track_costs,
-        "track_roughness_deg": tracked.run.track_roughness,
-        "chosen_track": tracked.run.chosen_track,
-        "track_fused_frames": tracked.run.track_fused,
-        "twin_pass": tracked.run.twin_pass.as_ref().map(|p| json!({
-            "summed_cost": p.summed_cost, "evaluations": p.evaluations,
-        })),
-        "twin_won": tracked.run.twin_won,
-        "approach_check": tracked.run.approach.map(|a| json!({
-            "log_scale_change": a.log_scale_change, "agreed": a.agreed,
-        })),
         "relabelled_frames": tracked.relabelled,
     });
+    if let Some(s) = summary.as_object_mut() {
+        s.extend(run_json(&tracked.run));
+        if !tracked.segments.is_empty() {
+            let segments: Vec<serde_json::Value> = tracked
+                .segments
+                .iter()
+                .map(|seg| {
+                    let mut m = run_json(&seg.run);
+                    m.insert("first_frame".into(), json!(seg.first + 1));
+                    m.insert("last_frame".into(), json!(seg.last + 1));
+                    serde_json::Value::Object(m)
+                })
+                .collect();
+            s.insert("segments".into(), json!(segments));
+        }
+    }
     if let (Some(s), Some(e)) = (summary.as_object_mut(), extra.as_object()) {
         for (k, v) in e {
             s.insert(k.clone(), v.clone());
@@ -623,24 +841,58 @@ pub fn write_track_outputs(
     Ok(())
 }
 
+/// What a track's passes and tracks were, and which were kept, as summary.json keys.
+fn run_json(run: &MultiPass) -> serde_json::Map<String, serde_json::Value> {
+    let v = json!({
+        "passes": run.passes.iter().map(|p| json!({
+            "direction": p.direction(),
+            "summed_cost": p.summed_cost, "evaluations": p.evaluations,
+        })).collect::<Vec<_>>(),
+        "chosen_pass": run.chosen,
+        "fused_frames": run.fused,
+        "turned_start": run.turned,
+        "twin_start": run.twin,
+        "tracks": run.track_costs.len().max(1),
+        "track_costs": run.track_costs,
+        "track_roughness_deg": run.track_roughness,
+        "chosen_track": run.chosen_track,
+        "track_fused_frames": run.track_fused,
+        "twin_pass": run.twin_pass.as_ref().map(|p| json!({
+            "summed_cost": p.summed_cost, "evaluations": p.evaluations,
+        })),
+        "twin_won": run.twin_won,
+        "approach_check": run.approach.map(|a| json!({
+            "log_scale_change": a.log_scale_change, "agreed": a.agreed,
+        })),
+    });
+    match v {
+        serde_json::Value::Object(m) => m,
+        _ => serde_json::Map::new(),
+    }
+}
+
 /// What an overlay needs of an observation, kept until the final poses are known.
 #[derive(Debug, Clone)]
 pub struct OverlaySource {
+    /// The frame's index in the sequence.
+    frame: usize,
     mask: image::GrayImage,
     points: Vec<[f64; 2]>,
 }
 
-impl From<&haga::shape::Observation> for OverlaySource {
-    fn from(o: &haga::shape::Observation) -> Self {
+impl OverlaySource {
+    /// Frame `frame`'s observation.
+    pub fn new(frame: usize, o: &haga::shape::Observation) -> Self {
         Self {
+            frame,
             mask: o.mask.clone(),
             points: o.points.clone(),
         }
     }
 }
 
-/// Writes `dir/frame_{k:05}.png` for every frame: the estimate's outline and skeleton over
-/// the mask.
+/// Writes `dir/frame_{k:05}.png` for every frame with a source (the frames without a
+/// silhouette have none): the estimate's outline and skeleton over the mask.
 pub fn write_overlays(
     dir: &Path,
     model: &MotionSubspace,
@@ -651,7 +903,10 @@ pub fn write_overlays(
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let outline = OutlineModel::new(&model.skeleton, params.init.fitness.outline);
     let mut buf = OutlineBuffers::default();
-    for (k, (src, r)) in sources.iter().zip(frames).enumerate() {
+    for src in sources {
+        let Some(r) = frames.get(src.frame) else {
+            continue;
+        };
         let img = pose_overlay(
             &outline,
             &r.estimate.pose(),
@@ -660,7 +915,7 @@ pub fn write_overlays(
             &mut buf,
         )?;
         write_output(
-            &dir.join(format!("frame_{:05}.png", k + 1)),
+            &dir.join(format!("frame_{:05}.png", src.frame + 1)),
             &crate::images::png_bytes(&img)?,
         )?;
     }
@@ -700,6 +955,51 @@ where
     }
 }
 
+/// Why `haga track` did not track a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Skip {
+    /// No pixel above the threshold.
+    NoForeground,
+    /// Every pixel above it.
+    AllForeground,
+    /// The largest component has this many pixels, fewer than `--min-area`.
+    Small(usize),
+}
+
+impl Skip {
+    /// The reason as summary.json names it.
+    fn name(self) -> &'static str {
+        match self {
+            Skip::NoForeground => "no foreground",
+            Skip::AllForeground => "all foreground",
+            Skip::Small(_) => "too small",
+        }
+    }
+}
+
+/// Frame numbers (increasing) as ranges: `frames 3, 40–49`.
+fn frame_ranges(frames: &[usize]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < frames.len() {
+        let mut j = i;
+        while j + 1 < frames.len() && frames[j + 1] == frames[j] + 1 {
+            j += 1;
+        }
+        parts.push(if j > i {
+            format!("{}–{}", frames[i], frames[j])
+        } else {
+            frames[i].to_string()
+        });
+        i = j + 1;
+    }
+    format!(
+        "{} {}",
+        if frames.len() == 1 { "frame" } else { "frames" },
+        parts.join(", ")
+    )
+}
+
 /// Runs `haga track`.
 pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let model = load_model(&ctx.file(&args.model)?)?;
@@ -713,21 +1013,49 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     };
     let seg_params = args.background.params();
     let rate = args.background.learning_rate;
-    let threshold = args.mask_threshold;
-    let mut observe_frame = |k: usize| -> Result<haga::shape::Observation> {
-        match background.as_mut() {
-            None => observe(&files[k], threshold),
+    let observe_params = haga::shape::ObserveParams {
+        threshold: args.mask_threshold,
+        ..haga::shape::ObserveParams::default()
+    };
+    let (min_area, strict) = (args.min_area, args.empty_frames == "error");
+    // Frames without a usable silhouette: index and why.
+    let mut skipped: Vec<(usize, Skip)> = Vec::new();
+    let mut observe_frame = |k: usize| -> Result<Option<haga::shape::Observation>> {
+        let file = &files[k];
+        let obs = match background.as_mut() {
+            None => haga::shape::Observation::from_file(file, &observe_params),
             Some(m) => {
-                let frame = super::segment::read_rgb(&files[k])?;
+                let frame = super::segment::read_rgb(file)?;
                 let s = m
                     .segment_and_update(&frame, &seg_params, rate)
-                    .with_context(|| format!("segmenting {}", files[k].display()))?;
+                    .with_context(|| format!("segmenting {}", file.display()))?;
                 haga::shape::Observation::from_mask(&s.mask, &haga::shape::ObserveParams::default())
-                    .with_context(|| {
-                        format!("{}: no silhouette after segmentation", files[k].display())
-                    })
             }
+        };
+        let (skip, why) = match obs {
+            Ok(o) if o.area >= min_area => return Ok(Some(o)),
+            Ok(o) => (
+                Skip::Small(o.area),
+                format!(
+                    "a silhouette of {} pixels, fewer than --min-area {min_area}",
+                    o.area
+                ),
+            ),
+            Err(e @ ShapeError::EmptyMask(_)) => (Skip::NoForeground, e.to_string()),
+            Err(e @ ShapeError::FullMask) => (Skip::AllForeground, e.to_string()),
+            Err(e) => {
+                return Err(e)
+                    .with_context(|| format!("reading the silhouette {}", file.display()));
+            }
+        };
+        if strict {
+            bail!(
+                "{}: {why} (with --empty-frames fill such frames are interpolated)",
+                file.display()
+            );
         }
+        skipped.push((k, skip));
+        Ok(None)
     };
     let fps = match args.fps {
         Some(f) if f.is_finite() && f > 0.0 => f,
@@ -769,14 +1097,27 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     });
     let (mut tracked, used_model) = if args.adapt {
         let adapt = adapt_params(args.adapt_passes, args.adapt_window, args.adapt_dofs)?;
-        let observations = (0..files.len())
+        let read = (0..files.len())
             .map(&mut observe_frame)
             .collect::<Result<Vec<_>>>()?;
-        let (tracked, adaptation, adapted) = with_threads(args.threads, || {
+        let observed: Vec<usize> = (0..read.len()).filter(|&k| read[k].is_some()).collect();
+        let observations: Vec<haga::shape::Observation> = read.into_iter().flatten().collect();
+        if observations.is_empty() {
+            bail!(
+                "none of the {} frames has a silhouette to track",
+                files.len()
+            );
+        }
+        let (mut tracked, adaptation, adapted) = with_threads(args.threads, || {
             track_adapted_observations(&model, &params, &adapt, args.seed, &observations)
         })?;
+        spread_over_frames(&adapted, &mut tracked, &observed, files.len())?;
         if want_overlays {
-            sources = observations.iter().map(OverlaySource::from).collect();
+            sources = observed
+                .iter()
+                .zip(&observations)
+                .map(|(&k, o)| OverlaySource::new(k, o))
+                .collect();
         }
         if let Some(e) = extra.as_object_mut() {
             e.insert("adaptation".into(), adaptation_json(&adapted, &adaptation));
@@ -789,10 +1130,11 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
                 params.clone(),
                 args.seed,
                 files.len(),
+                args.max_gap,
                 &mut observe_frame,
-                |_, obs| {
+                |k, obs| {
                     if want_overlays {
-                        sources.push(obs.into());
+                        sources.push(OverlaySource::new(k, obs));
                     }
                     Ok(())
                 },
@@ -800,6 +1142,21 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         })?;
         (tracked, model.clone())
     };
+    if let Some(e) = extra.as_object_mut() {
+        let unobserved: Vec<serde_json::Value> = skipped
+            .iter()
+            .map(|(k, why)| {
+                let mut v = json!({"frame": k + 1, "file": files[*k].display().to_string(), "reason": why.name()});
+                if let (Skip::Small(area), Some(o)) = (why, v.as_object_mut()) {
+                    o.insert("area_pixels".into(), json!(area));
+                }
+                v
+            })
+            .collect();
+        e.insert("unobserved_frames".into(), json!(unobserved));
+        e.insert("min_area_pixels".into(), json!(min_area));
+        e.insert("empty_frames".into(), json!(args.empty_frames));
+    }
     finish_track(&used_model, &mut tracked, sigma, relabel)?;
     if want_overlays {
         write_overlays(
@@ -812,16 +1169,67 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     }
     write_track_outputs(&args.out, &model, &tracked, fps, extra)?;
     let (fps_done, evals, reinit, flips) = tracked.figures();
+    let n_tracked = tracked.run.frames.iter().filter(|f| f.observed).count();
     let mut text = String::new();
     outln!(
         text,
         "tracked {}: {:.1} frames per second, {:.0} evaluations per frame, {}, {}",
-        super::counted(tracked.run.frames.len(), "frame", "frames"),
+        if n_tracked == tracked.run.frames.len() {
+            super::counted(n_tracked, "frame", "frames")
+        } else {
+            format!("{n_tracked} of {} frames", tracked.run.frames.len())
+        },
         fps_done,
         evals,
         super::counted(reinit, "re-initialisation", "re-initialisations"),
         super::counted(flips, "flip", "flips")
     );
+    if !skipped.is_empty() {
+        let mut groups: Vec<String> = Vec::new();
+        for (kind, what) in [
+            (
+                "no foreground",
+                format!(
+                    "no foreground (no pixel above the threshold {})",
+                    args.mask_threshold
+                ),
+            ),
+            ("all foreground", "all foreground".to_string()),
+            (
+                "too small",
+                format!("a silhouette under --min-area {min_area} pixels"),
+            ),
+        ] {
+            let frames: Vec<usize> = skipped
+                .iter()
+                .filter(|(_, why)| why.name() == kind)
+                .map(|&(k, _)| k + 1)
+                .collect();
+            if !frames.is_empty() {
+                groups.push(format!("{what} on {}", frame_ranges(&frames)));
+            }
+        }
+        outln!(
+            text,
+            "{} without a usable silhouette, not tracked but interpolated (observed 0 in track.csv, unobserved_frames in summary.json): {}",
+            super::counted(skipped.len(), "frame", "frames"),
+            groups.join("; ")
+        );
+    }
+    if !tracked.segments.is_empty() {
+        let parts: Vec<String> = tracked
+            .segments
+            .iter()
+            .map(|seg| format!("{}–{}", seg.first + 1, seg.last + 1))
+            .collect();
+        outln!(
+            text,
+            "gaps of more than --max-gap {} frames split the sequence into {} segments, each tracked from its own initialisation: frames {} (segments in summary.json)",
+            args.max_gap,
+            parts.len(),
+            parts.join(", ")
+        );
+    }
     if relabel.is_some() {
         outln!(
             text,
@@ -852,7 +1260,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             sums.join(", "),
             tracked.run.chosen,
             tracked.run.fused,
-            tracked.run.frames.len()
+            n_tracked
         );
     }
     if tracked.run.track_costs.len() > 1 {
@@ -875,7 +1283,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             tracked.run.chosen_track + 1,
             tracked.run.chosen_track,
             tracked.run.track_fused,
-            tracked.run.frames.len()
+            n_tracked
         );
     }
     if tracked.run.turned {

@@ -114,6 +114,7 @@
 //!   evaluations; only the time changes.
 
 pub mod adapt;
+pub mod gaps;
 pub mod sides;
 pub mod smooth;
 
@@ -121,6 +122,7 @@ pub use adapt::{
     AdaptDofs, AdaptParams, AdaptStep, Adaptation, AdaptedTrack, OffsetFrame, fit_offset,
     track_adapted,
 };
+pub use gaps::fill_gaps;
 pub use sides::consistent_sides;
 pub use smooth::smooth_track;
 
@@ -409,6 +411,9 @@ pub struct FrameResult {
     /// The output pose (joints, global rotation) is the depth twin of the subspace estimate
     /// (its coordinates): set by [`consistent_sides`] after tracking.
     pub mirrored: bool,
+    /// The frame had a silhouette and was tracked; false for a frame without one, whose
+    /// estimate [`fill_gaps`] interpolated (no cost, no evaluations).
+    pub observed: bool,
 }
 
 /// The tracker's state between frames (see the module documentation).
@@ -1883,6 +1888,7 @@ impl<'a> Tracker<'a> {
             reinit,
             flipped,
             mirrored: false,
+            observed: true,
         }
     }
 }
@@ -2564,6 +2570,7 @@ mod tests {
             reinit: false,
             flipped: false,
             mirrored: false,
+            observed: true,
         };
         // A steady 0.5° per frame, wrapping across ±180° in the third DOF: no jitter.
         let ramp: Vec<FrameResult> = (0..6).map(|k| frame(0.5 * k as f64)).collect();

@@ -166,6 +166,7 @@ mod tests {
                     reinit: k == 0,
                     flipped: k == flip_at,
                     mirrored: false,
+                    observed: true,
                 }
             })
             .collect()

@@ -157,6 +157,7 @@ mod tests {
             reinit,
             flipped: false,
             mirrored: false,
+            observed: true,
         }
     }
 
