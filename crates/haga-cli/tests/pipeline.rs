@@ -543,7 +543,9 @@ fn track_fills_frames_without_a_silhouette_and_starts_afresh_after_a_long_gap() 
     let d = tmp.path();
     learn_walk(&d.join("walk.json"));
     // 30 frames of 07_02 at 30 Hz: frame 5 empty (stepped across), frames 12–16 empty
-    // (longer than --max-gap 3: a new segment), frame 25 a 5×5 blob (under --min-area).
+    // (longer than --max-gap 3: a new segment), frame 25 a 5×5 blob (under --min-area);
+    // frames 1, 17 and 28 a 30×30 square in the corner, at the image's edge: 1 and 17 begin
+    // a segment (skipped by default), 28 does not (tracked).
     haga()
         .args(["render", "--asf", "07.asf", "--amc", "07_02.amc"])
         .args([
@@ -554,20 +556,46 @@ fn track_fills_frames_without_a_silhouette_and_starts_afresh_after_a_long_gap() 
         .success();
     let frame = |k: usize| d.join(format!("frames/frame_{k:05}.png"));
     let size = image::open(frame(1)).unwrap().to_luma8().dimensions();
-    let missing = [5, 12, 13, 14, 15, 16, 25];
-    for k in missing {
-        write_mask(&frame(k), size, if k == 25 { 5 } else { 0 });
+    for k in [1, 5, 12, 13, 14, 15, 16, 17, 25, 28] {
+        let square = match k {
+            1 | 17 | 28 => 30,
+            25 => 5,
+            _ => 0,
+        };
+        write_mask(&frame(k), size, square);
     }
+    let summary = |out: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join(out).join("summary.json")).unwrap())
+            .unwrap()
+    };
+    let segments = |s: &serde_json::Value| -> Vec<(u64, u64)> {
+        s["segments"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|g| {
+                (
+                    g["first_frame"].as_u64().unwrap(),
+                    g["last_frame"].as_u64().unwrap(),
+                )
+            })
+            .collect()
+    };
     track(d, "frames", "out", &[])
         .success()
-        .stdout(predicate::str::contains("tracked 23 of 30 frames"))
+        .stdout(predicate::str::contains("tracked 21 of 30 frames"))
         .stdout(predicate::str::contains(
             "no foreground (no pixel above the threshold 127) on frames 5, 12–16; \
-             a silhouette under --min-area 100 pixels on frame 25",
+             a silhouette under --min-area 100 pixels on frame 25; \
+             a silhouette reaching the image's edge on frames 1, 17",
         ))
-        .stdout(predicate::str::contains("frames 1–11, 17–30"));
+        .stdout(predicate::str::contains("frames 2–11, 18–30"))
+        .stdout(predicate::str::contains(
+            "1 frame tracked with a silhouette reaching the image's edge",
+        ));
     let out = d.join("out");
-    // One output frame per input frame; the missing ones flagged, without a cost.
+    // One output frame per input frame; the skipped ones flagged, without a cost.
+    let skipped = [1, 5, 12, 13, 14, 15, 16, 17, 25];
     let skel = haga::mocap::Skeleton::from_asf_file(
         haga::data::locate_data(None).unwrap().join("cmu/07.asf"),
     )
@@ -578,7 +606,7 @@ fn track_fills_frames_without_a_silhouette_and_starts_afresh_after_a_long_gap() 
     for (k, line) in csv.lines().skip(1).enumerate() {
         let k = k + 1;
         let fields: Vec<&str> = line.split(',').collect();
-        let gone = missing.contains(&k);
+        let gone = skipped.contains(&k);
         assert_eq!(fields.last() == Some(&"0"), gone, "frame {k}: {line}");
         assert_eq!(fields[1].is_empty(), gone, "frame {k}: {line}");
         assert_eq!(
@@ -586,11 +614,10 @@ fn track_fills_frames_without_a_silhouette_and_starts_afresh_after_a_long_gap() 
             !gone
         );
     }
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = summary("out");
     assert_eq!(
         (s["frames"].as_u64(), s["tracked_frames"].as_u64()),
-        (Some(30), Some(23))
+        (Some(30), Some(21))
     );
     let listed: Vec<(u64, &str)> = s["unobserved_frames"]
         .as_array()
@@ -598,29 +625,22 @@ fn track_fills_frames_without_a_silhouette_and_starts_afresh_after_a_long_gap() 
         .iter()
         .map(|u| (u["frame"].as_u64().unwrap(), u["reason"].as_str().unwrap()))
         .collect();
-    assert_eq!(listed.len(), 7);
-    assert_eq!(listed[0], (5, "no foreground"));
-    assert_eq!(listed[6], (25, "too small"));
-    assert_eq!(s["unobserved_frames"][6]["area_pixels"], 25);
-    let segments = s["segments"].as_array().unwrap();
-    let ranges: Vec<(u64, u64)> = segments
-        .iter()
-        .map(|g| {
-            (
-                g["first_frame"].as_u64().unwrap(),
-                g["last_frame"].as_u64().unwrap(),
-            )
-        })
-        .collect();
-    assert_eq!(ranges, [(1, 11), (17, 30)]);
+    assert_eq!(listed.len(), 9);
+    assert_eq!(listed[0], (1, "at the edge"));
+    assert_eq!(listed[1], (5, "no foreground"));
+    assert_eq!(listed[7], (17, "at the edge"));
+    assert_eq!(listed[8], (25, "too small"));
+    assert_eq!(s["unobserved_frames"][8]["area_pixels"], 25);
+    assert_eq!(s["tracked_at_edge"], serde_json::json!([28]));
+    assert_eq!(segments(&s), [(2, 11), (18, 30)]);
     // The summed costs are the segments' sums, pass by pass.
     for p in 0..2 {
         let cost = |v: &serde_json::Value| v["passes"][p]["summed_cost"].as_f64().unwrap();
-        let sum = cost(&segments[0]) + cost(&segments[1]);
+        let sum = cost(&s["segments"][0]) + cost(&s["segments"][1]);
         assert!((cost(&s) - sum).abs() < 1e-9 * sum);
     }
     // The tracked frames stay near the truth (same subject: about 3°).
-    let eval = haga()
+    haga()
         .args(["eval", "--asf", "07.asf", "--truth"])
         .arg(d.join("frames/truth_camera.amc"))
         .arg("--estimate")
@@ -629,26 +649,41 @@ fn track_fills_frames_without_a_silhouette_and_starts_afresh_after_a_long_gap() 
         .arg(d.join("eval.json"))
         .assert()
         .success();
-    drop(eval);
     let e: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("eval.json")).unwrap()).unwrap();
-    let per_frame: Vec<f64> = e["per_frame_deg"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let per_frame = e["per_frame_deg"].as_array().unwrap();
     let tracked: Vec<f64> = (1..=30)
-        .filter(|k| !missing.contains(k))
-        .map(|k| per_frame[k - 1])
+        .filter(|k| !skipped.contains(k) && *k != 28)
+        .map(|k| per_frame[k - 1].as_f64().unwrap())
         .collect();
     let mean = tracked.iter().sum::<f64>() / tracked.len() as f64;
     assert!(mean < 5.0, "tracked frames' error {mean}°");
+    // Every silhouette at the edge skipped, or every one tracked.
+    track(
+        d,
+        "frames",
+        "skip",
+        &["--edge-frames", "skip", "--no-overlays"],
+    )
+    .success()
+    .stdout(predicate::str::contains("tracked 20 of 30 frames"));
+    assert_eq!(summary("skip")["tracked_at_edge"], serde_json::json!([]));
+    track(
+        d,
+        "frames",
+        "all",
+        &["--edge-frames", "track", "--no-overlays"],
+    )
+    .success()
+    .stdout(predicate::str::contains("tracked 23 of 30 frames"));
+    let all = summary("all");
+    assert_eq!(all["tracked_at_edge"], serde_json::json!([1, 17, 28]));
+    assert_eq!(segments(&all), [(1, 11), (17, 30)]);
     // Strict: the first such frame is an error naming the file, and nothing is written.
     track(d, "frames", "strict", &["--empty-frames", "error"])
         .code(2)
-        .stderr(predicate::str::contains("frame_00005.png"))
-        .stderr(predicate::str::contains("no foreground"));
+        .stderr(predicate::str::contains("frame_00001.png"))
+        .stderr(predicate::str::contains("image's edge"));
     assert!(!d.join("strict/track.amc").exists());
     // No silhouette anywhere.
     std::fs::create_dir_all(d.join("blank")).unwrap();

@@ -192,6 +192,24 @@ fn observation_keeps_the_largest_component_and_its_holes() {
     );
 }
 
+#[test]
+fn a_silhouette_reaching_the_image_edge_is_flagged() {
+    let p = ObserveParams::default();
+    let inside = |discs: &[(f64, f64, f64)]| {
+        Observation::from_mask(&disc_mask(120, 80, discs, &[]), &p)
+            .unwrap()
+            .touches_border
+    };
+    // One pixel of background all round: inside.
+    assert!(!inside(&[(60.0, 40.0, 38.9)]));
+    // Cut off by each of the four edges.
+    for c in [(5.0, 40.0), (115.0, 40.0), (60.0, 3.0), (60.0, 77.0)] {
+        assert!(inside(&[(c.0, c.1, 10.0)]), "{c:?}");
+    }
+    // Only the kept (largest) component counts.
+    assert!(!inside(&[(60.0, 40.0, 20.0), (2.0, 2.0, 3.0)]));
+}
+
 /// The observation's points computed on the whole image, without the bounding-box crop
 /// `Observation::from_mask` uses: threshold, largest component, border following, pixel
 /// centres, even resampling.

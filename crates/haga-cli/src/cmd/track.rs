@@ -51,6 +51,13 @@ pub struct Args {
     /// `unobserved_frames`); `error` stops at the first.
     #[arg(long, default_value = "fill", value_parser = ["fill", "error"])]
     empty_frames: String,
+    /// Silhouettes that reach the image's edge (the person cut off by the border, as when
+    /// they walk into or out of a fixed camera's view): `leading` skips them, like frames
+    /// without a silhouette, until the first whole one (of the sequence, and of each
+    /// segment after a gap of more than `--max-gap` frames), so that the track starts on a
+    /// whole body, and tracks them after it; `skip` skips them all; `track` tracks them all.
+    #[arg(long, default_value = "leading", value_parser = ["leading", "skip", "track"])]
+    edge_frames: String,
     /// The smallest silhouette tracked, in pixels of its largest connected component.
     #[arg(long, default_value_t = 100, value_name = "PIXELS")]
     min_area: usize,
@@ -964,15 +971,38 @@ enum Skip {
     AllForeground,
     /// The largest component has this many pixels, fewer than `--min-area`.
     Small(usize),
+    /// The silhouette reaches the image's edge (skipped by `--edge-frames`).
+    AtEdge,
 }
 
 impl Skip {
+    /// One of each kind, in the order they are reported.
+    const KINDS: [Skip; 4] = [
+        Skip::NoForeground,
+        Skip::AllForeground,
+        Skip::Small(0),
+        Skip::AtEdge,
+    ];
+
+    /// The kind of reason, for the report (`threshold` and `min_area` as given).
+    fn described(self, threshold: u8, min_area: usize) -> String {
+        match self {
+            Skip::NoForeground => {
+                format!("no foreground (no pixel above the threshold {threshold})")
+            }
+            Skip::AllForeground => "all foreground".to_string(),
+            Skip::Small(_) => format!("a silhouette under --min-area {min_area} pixels"),
+            Skip::AtEdge => "a silhouette reaching the image's edge".to_string(),
+        }
+    }
+
     /// The reason as summary.json names it.
     fn name(self) -> &'static str {
         match self {
             Skip::NoForeground => "no foreground",
             Skip::AllForeground => "all foreground",
             Skip::Small(_) => "too small",
+            Skip::AtEdge => "at the edge",
         }
     }
 }
@@ -1018,10 +1048,18 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         ..haga::shape::ObserveParams::default()
     };
     let (min_area, strict) = (args.min_area, args.empty_frames == "error");
+    let (edge_mode, max_gap) = (args.edge_frames.clone(), args.max_gap);
+    // The last frame returned, and whether a whole silhouette (inside the picture) has been
+    // seen since the sequence or its segment began.
+    let (mut last_tracked, mut seen_whole) = (None::<usize>, false);
     // Frames without a usable silhouette: index and why.
     let mut skipped: Vec<(usize, Skip)> = Vec::new();
     let mut observe_frame = |k: usize| -> Result<Option<haga::shape::Observation>> {
         let file = &files[k];
+        // A gap that ends a segment (`track_observations`): the next one begins anew.
+        if last_tracked.is_some_and(|l| k - l > max_gap + 1) {
+            seen_whole = false;
+        }
         let obs = match background.as_mut() {
             None => haga::shape::Observation::from_file(file, &observe_params),
             Some(m) => {
@@ -1033,14 +1071,28 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             }
         };
         let (skip, why) = match obs {
-            Ok(o) if o.area >= min_area => return Ok(Some(o)),
-            Ok(o) => (
+            Ok(o) if o.area < min_area => (
                 Skip::Small(o.area),
                 format!(
                     "a silhouette of {} pixels, fewer than --min-area {min_area}",
                     o.area
                 ),
             ),
+            Ok(o)
+                if o.touches_border
+                    && (edge_mode == "skip" || (edge_mode == "leading" && !seen_whole)) =>
+            {
+                (
+                    Skip::AtEdge,
+                    "the silhouette reaches the image's edge (--edge-frames track would track it)"
+                        .to_string(),
+                )
+            }
+            Ok(o) => {
+                seen_whole |= !o.touches_border;
+                last_tracked = Some(k);
+                return Ok(Some(o));
+            }
             Err(e @ ShapeError::EmptyMask(_)) => (Skip::NoForeground, e.to_string()),
             Err(e @ ShapeError::FullMask) => (Skip::AllForeground, e.to_string()),
             Err(e) => {
@@ -1078,6 +1130,8 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let overlays = args.out.join("overlays");
     let want_overlays = !args.no_overlays;
     let mut sources: Vec<OverlaySource> = Vec::new();
+    // Tracked frames whose silhouette reaches the image's edge (numbers from 1).
+    let mut at_edge: Vec<usize> = Vec::new();
     let mut extra = json!({
         "model": args.model.display().to_string(),
         "frames_dir": args.frames.display().to_string(),
@@ -1102,6 +1156,13 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             .collect::<Result<Vec<_>>>()?;
         let observed: Vec<usize> = (0..read.len()).filter(|&k| read[k].is_some()).collect();
         let observations: Vec<haga::shape::Observation> = read.into_iter().flatten().collect();
+        at_edge.extend(
+            observed
+                .iter()
+                .zip(&observations)
+                .filter(|(_, o)| o.touches_border)
+                .map(|(&k, _)| k + 1),
+        );
         if observations.is_empty() {
             bail!(
                 "none of the {} frames has a silhouette to track",
@@ -1133,6 +1194,9 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
                 args.max_gap,
                 &mut observe_frame,
                 |k, obs| {
+                    if obs.touches_border {
+                        at_edge.push(k + 1);
+                    }
                     if want_overlays {
                         sources.push(OverlaySource::new(k, obs));
                     }
@@ -1155,6 +1219,8 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             .collect();
         e.insert("unobserved_frames".into(), json!(unobserved));
         e.insert("min_area_pixels".into(), json!(min_area));
+        e.insert("edge_frames".into(), json!(args.edge_frames));
+        e.insert("tracked_at_edge".into(), json!(at_edge));
         e.insert("empty_frames".into(), json!(args.empty_frames));
     }
     finish_track(&used_model, &mut tracked, sigma, relabel)?;
@@ -1186,26 +1252,14 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     );
     if !skipped.is_empty() {
         let mut groups: Vec<String> = Vec::new();
-        for (kind, what) in [
-            (
-                "no foreground",
-                format!(
-                    "no foreground (no pixel above the threshold {})",
-                    args.mask_threshold
-                ),
-            ),
-            ("all foreground", "all foreground".to_string()),
-            (
-                "too small",
-                format!("a silhouette under --min-area {min_area} pixels"),
-            ),
-        ] {
+        for kind in Skip::KINDS {
             let frames: Vec<usize> = skipped
                 .iter()
-                .filter(|(_, why)| why.name() == kind)
+                .filter(|(_, why)| why.name() == kind.name())
                 .map(|&(k, _)| k + 1)
                 .collect();
             if !frames.is_empty() {
+                let what = kind.described(args.mask_threshold, min_area);
                 groups.push(format!("{what} on {}", frame_ranges(&frames)));
             }
         }
@@ -1214,6 +1268,14 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             "{} without a usable silhouette, not tracked but interpolated (observed 0 in track.csv, unobserved_frames in summary.json): {}",
             super::counted(skipped.len(), "frame", "frames"),
             groups.join("; ")
+        );
+    }
+    if !at_edge.is_empty() {
+        outln!(
+            text,
+            "{} tracked with a silhouette reaching the image's edge (the person may be cut off; tracked_at_edge in summary.json; --edge-frames skip would skip them): {}",
+            super::counted(at_edge.len(), "frame", "frames"),
+            frame_ranges(&at_edge)
         );
     }
     if !tracked.segments.is_empty() {
