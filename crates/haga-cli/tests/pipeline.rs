@@ -639,25 +639,44 @@ fn track_fills_frames_without_a_silhouette_and_starts_afresh_after_a_long_gap() 
         let sum = cost(&s["segments"][0]) + cost(&s["segments"][1]);
         assert!((cost(&s) - sum).abs() < 1e-9 * sum);
     }
-    // The tracked frames stay near the truth (same subject: about 3°).
+    // The tracked frames stay near the truth (same subject: about 3°); `eval` tells them
+    // from the interpolated ones by track.csv.
     haga()
         .args(["eval", "--asf", "07.asf", "--truth"])
         .arg(d.join("frames/truth_camera.amc"))
         .arg("--estimate")
         .arg(out.join("track.amc"))
+        .arg("--track-csv")
+        .arg(out.join("track.csv"))
         .arg("--json")
         .arg(d.join("eval.json"))
         .assert()
-        .success();
+        .success()
+        .stdout(predicate::str::contains("21 tracked frames"))
+        .stdout(predicate::str::contains("9 interpolated frames"));
     let e: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("eval.json")).unwrap()).unwrap();
-    let per_frame = e["per_frame_deg"].as_array().unwrap();
-    let tracked: Vec<f64> = (1..=30)
-        .filter(|k| !skipped.contains(k) && *k != 28)
-        .map(|k| per_frame[k - 1].as_f64().unwrap())
-        .collect();
-    let mean = tracked.iter().sum::<f64>() / tracked.len() as f64;
+    assert_eq!(e["frames_observed"], 21);
+    let mean = e["mu_seq_lr_observed_deg"].as_f64().unwrap();
     assert!(mean < 5.0, "tracked frames' error {mean}°");
+    let (all, rest) = (
+        e["mu_seq_lr_deg"].as_f64().unwrap(),
+        e["mu_seq_lr_unobserved_deg"].as_f64().unwrap(),
+    );
+    assert!((all * 30.0 - (mean * 21.0 + rest * 9.0)).abs() < 1e-6);
+    // A file without the column is refused, naming it.
+    haga()
+        .args(["eval", "--asf", "07.asf", "--truth"])
+        .arg(d.join("frames/truth_camera.amc"))
+        .arg("--estimate")
+        .arg(out.join("track.amc"))
+        .arg("--track-csv")
+        .arg(out.join("joint_angles.csv"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "joint_angles.csv:1: no `observed` column",
+        ));
     // Every silhouette at the edge skipped, or every one tracked.
     track(
         d,

@@ -41,6 +41,54 @@ pub struct Args {
     /// names from `haga info`; default: hip and knee flexion, both sides).
     #[arg(long, default_value = DEFAULT_DOFS)]
     dofs: String,
+    /// The tracker's per-frame table (`haga track`'s track.csv): its `observed` column
+    /// tells the tracked frames from those without a silhouette, whose estimates were
+    /// interpolated; the left–right-resolved μ_seq is then also reported over each.
+    #[arg(long, value_name = "FILE")]
+    track_csv: Option<PathBuf>,
+}
+
+/// The `observed` column of a track.csv, one flag per frame.
+fn observed_column(path: &Path) -> Result<Vec<bool>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or_default();
+    let Some(col) = header.split(',').position(|h| h.trim() == "observed") else {
+        anyhow::bail!("{}:1: no `observed` column", path.display());
+    };
+    lines
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| match l.split(',').nth(col).map(str::trim) {
+            Some("1") => Ok(true),
+            Some("0") => Ok(false),
+            v => anyhow::bail!(
+                "{}:{}: `observed` is {}, not 0 or 1",
+                path.display(),
+                i + 2,
+                v.map_or("missing".to_string(), |v| format!("`{v}`"))
+            ),
+        })
+        .collect()
+}
+
+/// The left–right-resolved μ_seq over the tracked frames and over the others (`None` for
+/// none), with their counts.
+fn split_by_observed(r: &Report, observed: &[bool]) -> [(usize, Option<f64>); 2] {
+    [true, false].map(|want| {
+        let v: Vec<f64> = r
+            .per_frame_lr_deg
+            .iter()
+            .zip(observed)
+            .filter(|(_, o)| **o == want)
+            .map(|(d, _)| *d)
+            .collect();
+        (
+            v.len(),
+            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64),
+        )
+    })
 }
 
 /// Hip (femur) and knee (tibia) flexion, left and right: the gait curves.
@@ -383,9 +431,37 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     };
     let curves = Curves::new(&skel, &truth.frames, &est.frames, &r, &args.dofs)?;
     let mut text = report_text(&r, refs);
+    let mut json = report_json(&r, refs);
+    if let Some(csv) = &args.track_csv {
+        let csv = ctx.file(csv)?;
+        let observed = observed_column(&csv)?;
+        if observed.len() != r.frames {
+            anyhow::bail!(
+                "{}: {} frames, the motions {}",
+                csv.display(),
+                observed.len(),
+                r.frames
+            );
+        }
+        let [(n_in, mu_in), (n_out, mu_out)] = split_by_observed(&r, &observed);
+        let deg = |m: Option<f64>| m.map_or("-".to_string(), |m| format!("{m:.2}°"));
+        outln!(
+            text,
+            "left–right resolved: {} tracked frames {}, {} interpolated frames (no silhouette) {}",
+            n_in,
+            deg(mu_in),
+            n_out,
+            deg(mu_out)
+        );
+        if let Some(o) = json.as_object_mut() {
+            o.insert("frames_observed".into(), json!(n_in));
+            o.insert("mu_seq_lr_observed_deg".into(), json!(mu_in));
+            o.insert("mu_seq_lr_unobserved_deg".into(), json!(mu_out));
+        }
+    }
     outln!(text, "{}", curves.text());
     if let Some(p) = &args.json {
-        super::write_json(p, &report_json(&r, refs))?;
+        super::write_json(p, &json)?;
         outln!(text, "wrote {}", p.display());
     }
     if let Some(dir) = &args.plots {

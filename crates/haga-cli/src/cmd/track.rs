@@ -545,8 +545,7 @@ where
             kept.push(obs);
         }
     };
-    // Whether frame `k` lies beyond a gap that ends the segment, `last` its last frame.
-    let beyond_gap = |k: usize, last: Option<usize>| last.is_some_and(|l| k - l > max_gap + 1);
+    let beyond_gap = |k: usize, last: Option<usize>| ends_segment(k, last, max_gap);
     // Competing hypotheses need the probe frames up front.
     let probe = params.probe_len(source.count - first.0);
     let mut pending = Some(first);
@@ -646,6 +645,12 @@ where
         stream: streams.swap_remove(0),
         leftover,
     })
+}
+
+/// Whether frame `k` lies beyond a gap of more than `max_gap` frames after `last`, the last
+/// frame of a segment, and so begins a new one ([`track_observations`]).
+pub fn ends_segment(k: usize, last: Option<usize>, max_gap: usize) -> bool {
+    last.is_some_and(|l| k > l + max_gap + 1)
 }
 
 /// A part of a sequence tracked on its own, between gaps of more than `--max-gap` frames
@@ -1057,7 +1062,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let mut observe_frame = |k: usize| -> Result<Option<haga::shape::Observation>> {
         let file = &files[k];
         // A gap that ends a segment (`track_observations`): the next one begins anew.
-        if last_tracked.is_some_and(|l| k - l > max_gap + 1) {
+        if ends_segment(k, last_tracked, max_gap) {
             seen_whole = false;
         }
         let obs = match background.as_mut() {
