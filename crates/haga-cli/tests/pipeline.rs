@@ -712,7 +712,28 @@ fn track_fills_frames_without_a_silhouette_and_starts_afresh_after_a_long_gap() 
     track(d, "blank", "none", &[])
         .code(2)
         .stderr(predicate::str::contains(
-            "none of the 3 frames has a silhouette",
-        ));
+            "every frame was skipped: no foreground (no pixel above the threshold 127) on frames 1–3",
+        ))
+        .stderr(predicate::str::contains("none of the 3 frames has a silhouette"));
     assert!(!d.join("none/track.amc").exists());
+    // A picture that is no mask (a grey gradient, as a photograph's levels are) is tracked
+    // as told, with a warning.
+    std::fs::create_dir_all(d.join("photo")).unwrap();
+    let photo = image::GrayImage::from_fn(size.0, size.1, |x, y| {
+        image::Luma([(40 + (x + y) * 150 / (size.0 + size.1)) as u8])
+    });
+    photo.save(d.join("photo/frame_00001.png")).unwrap();
+    estimate_image(
+        d,
+        "photo/frame_00001.png",
+        "photo.amc",
+        &["--budget", "100"],
+    )
+    .assert()
+    .stderr(predicate::str::contains(
+        "photo/frame_00001.png does not look like a silhouette mask",
+    ));
+    track(d, "photo", "photo_track", &["--no-overlays"]).stderr(predicate::str::contains(
+        "colour frames need --background DIR or --background-frames N",
+    ));
 }

@@ -467,6 +467,25 @@ pub fn iou(a: &GrayImage, b: &GrayImage) -> f64 {
     }
 }
 
+/// The fraction of `image`'s pixels that are neither dark nor bright (grey levels 32–223).
+/// A mask, even a JPEG one, has them only along its edges; a photograph has them almost
+/// everywhere. Callers use it to warn that an image given as a mask is not one (for
+/// example a colour frame given without a background to subtract).
+pub fn mid_grey_fraction(image: &GrayImage) -> f64 {
+    let n = image.pixels().len();
+    if n == 0 {
+        return 0.0;
+    }
+    let mid = image
+        .pixels()
+        .filter(|p| (32..=223).contains(&p.0[0]))
+        .count();
+    mid as f64 / n as f64
+}
+
+/// Above this [`mid_grey_fraction`], an image given as a mask is taken not to be one.
+pub const MASK_MID_GREY_LIMIT: f64 = 0.2;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -672,5 +691,23 @@ mod tests {
             model.segment(&small, &SegmentParams::default()),
             Err(SegmentError::Size { .. })
         ));
+    }
+
+    #[test]
+    fn a_mask_has_few_mid_grey_pixels_and_a_photograph_many() {
+        // A disc, its edge anti-aliased over one pixel.
+        let mask = GrayImage::from_fn(80, 60, |x, y| {
+            let r = (f64::from(x) - 40.0).hypot(f64::from(y) - 30.0);
+            Luma([((20.0 - r).clamp(0.0, 1.0) * 255.0) as u8])
+        });
+        assert!(
+            mid_grey_fraction(&mask) < 0.05,
+            "{}",
+            mid_grey_fraction(&mask)
+        );
+        // A smooth gradient, as a lit scene's grey levels are.
+        let photo = GrayImage::from_fn(80, 60, |x, y| Luma([(40 + x + y) as u8]));
+        assert!(mid_grey_fraction(&photo) > MASK_MID_GREY_LIMIT);
+        assert_eq!(mid_grey_fraction(&GrayImage::new(0, 0)), 0.0);
     }
 }

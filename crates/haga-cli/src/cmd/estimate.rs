@@ -66,6 +66,25 @@ pub fn load_model(path: &Path) -> Result<MotionSubspace> {
     MotionSubspace::load(path).with_context(|| format!("reading the model {}", path.display()))
 }
 
+/// Warns on stderr when the image at `path` does not look like a mask (too many pixels
+/// neither dark nor bright, [`haga::segment::mid_grey_fraction`]), e.g. a colour frame
+/// given without a background to subtract. Silent if it cannot be read: reading it for real
+/// reports that.
+pub fn warn_unless_mask(path: &Path, hint: &str) {
+    let Ok(img) = image::open(path) else {
+        return;
+    };
+    let mid = haga::segment::mid_grey_fraction(&img.to_luma8());
+    if mid > haga::segment::MASK_MID_GREY_LIMIT {
+        eprintln!(
+            "haga: warning: {} does not look like a silhouette mask: {:.0} % of its pixels are \
+             neither dark nor bright (a mask is black with the person white){hint}",
+            path.display(),
+            100.0 * mid
+        );
+    }
+}
+
 /// Reads a silhouette image.
 pub fn observe(path: &Path, threshold: u8) -> Result<Observation> {
     Observation::from_file(
@@ -82,6 +101,7 @@ pub fn observe(path: &Path, threshold: u8) -> Result<Observation> {
 pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let model = load_model(&ctx.file(&args.model)?)?;
     let image = ctx.file(&args.image)?;
+    warn_unless_mask(&image, "");
     let obs = observe(&image, args.threshold)?;
     let mut params = EstimateParams {
         optimizer: args.optimizer,

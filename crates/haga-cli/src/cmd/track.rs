@@ -1001,6 +1001,23 @@ impl Skip {
         }
     }
 
+    /// The skipped frames (index, reason) grouped by reason, each with its frame numbers.
+    fn report(skipped: &[(usize, Skip)], threshold: u8, min_area: usize) -> String {
+        let mut groups: Vec<String> = Vec::new();
+        for kind in Skip::KINDS {
+            let frames: Vec<usize> = skipped
+                .iter()
+                .filter(|(_, why)| why.name() == kind.name())
+                .map(|&(k, _)| k + 1)
+                .collect();
+            if !frames.is_empty() {
+                let what = kind.described(threshold, min_area);
+                groups.push(format!("{what} on {}", frame_ranges(&frames)));
+            }
+        }
+        groups.join("; ")
+    }
+
     /// The reason as summary.json names it.
     fn name(self) -> &'static str {
         match self {
@@ -1044,7 +1061,14 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         let (m, rest) = super::segment::learn_background(&args.background, all)?;
         (Some(m), rest)
     } else {
-        (None, frame_files(&args.frames)?)
+        let files = frame_files(&args.frames)?;
+        if let Some(first) = files.first() {
+            super::estimate::warn_unless_mask(
+                first,
+                "; colour frames need --background DIR or --background-frames N",
+            );
+        }
+        (None, files)
     };
     let seg_params = args.background.params();
     let rate = args.background.learning_rate;
@@ -1208,8 +1232,17 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
                     Ok(())
                 },
             )
-        })?;
-        (tracked, model.clone())
+        });
+        match tracked {
+            Ok(t) => (t, model.clone()),
+            Err(e) if skipped.len() == files.len() => {
+                return Err(e.context(format!(
+                    "every frame was skipped: {}",
+                    Skip::report(&skipped, args.mask_threshold, min_area)
+                )));
+            }
+            Err(e) => return Err(e),
+        }
     };
     if let Some(e) = extra.as_object_mut() {
         let unobserved: Vec<serde_json::Value> = skipped
@@ -1256,23 +1289,11 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         super::counted(flips, "flip", "flips")
     );
     if !skipped.is_empty() {
-        let mut groups: Vec<String> = Vec::new();
-        for kind in Skip::KINDS {
-            let frames: Vec<usize> = skipped
-                .iter()
-                .filter(|(_, why)| why.name() == kind.name())
-                .map(|&(k, _)| k + 1)
-                .collect();
-            if !frames.is_empty() {
-                let what = kind.described(args.mask_threshold, min_area);
-                groups.push(format!("{what} on {}", frame_ranges(&frames)));
-            }
-        }
         outln!(
             text,
             "{} without a usable silhouette, not tracked but interpolated (observed 0 in track.csv, unobserved_frames in summary.json): {}",
             super::counted(skipped.len(), "frame", "frames"),
-            groups.join("; ")
+            Skip::report(&skipped, args.mask_threshold, min_area)
         );
     }
     if !at_edge.is_empty() {
