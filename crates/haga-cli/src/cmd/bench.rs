@@ -436,7 +436,7 @@ fn track(ctx: &Context, a: &TrackArgs) -> Result<Outcome> {
                 params.clone(),
                 seed,
                 n,
-                super::track::DEFAULT_MAX_GAP,
+                super::frames::DEFAULT_MAX_GAP,
                 |k| {
                     let t = Instant::now();
                     let o = Observation::from_mask(&seq.masks[k], &ObserveParams::default())

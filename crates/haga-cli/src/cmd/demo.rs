@@ -157,7 +157,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
             params.clone(),
             args.seed,
             seq.masks.len(),
-            super::track::DEFAULT_MAX_GAP,
+            super::frames::DEFAULT_MAX_GAP,
             |k| {
                 Observation::from_mask(&seq.masks[k], &ObserveParams::default())
                     .map(Some)

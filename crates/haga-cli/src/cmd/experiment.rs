@@ -892,7 +892,7 @@ fn run_table4(ctx: &Context, a: Table4Args) -> Result<Outcome> {
                             params,
                             seed,
                             obs.len(),
-                            super::track::DEFAULT_MAX_GAP,
+                            super::frames::DEFAULT_MAX_GAP,
                             |k| Ok(Some(obs[k].clone())),
                             |_, _| Ok(()),
                         )

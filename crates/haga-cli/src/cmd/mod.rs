@@ -6,6 +6,7 @@ pub mod estimate;
 pub mod eval;
 pub mod experiment;
 pub mod export;
+pub mod frames;
 pub mod info;
 pub mod learn;
 pub mod plot;

@@ -1,6 +1,7 @@
 //! `haga track`: joint angles through a folder of silhouette images (paper §5).
 
 use super::estimate::load_model;
+use super::frames::{FrameArgs, FrameReader, ends_segment, frame_ranges};
 use super::{Context, write_output};
 use crate::{Outcome, outln};
 use anyhow::{Context as _, Result, bail};
@@ -8,7 +9,6 @@ use haga::mocap::Motion;
 use haga::mocap::bvh::{BvhOptions, to_bvh_string};
 use haga::render::overlay::pose_overlay;
 use haga::render::{OutlineBuffers, OutlineModel};
-use haga::shape::ShapeError;
 use haga::subspace::MotionSubspace;
 use haga::track::{
     AdaptDofs, AdaptParams, Adaptation, FrameResult, MultiPass, PassSummary, TrackParams,
@@ -42,30 +42,8 @@ pub struct Args {
     /// Frame rate of the images in Hz (default: frame_rate_hz of DIR/render.json, else 30).
     #[arg(long)]
     fps: Option<f64>,
-    /// Foreground threshold of mask images (0–255; not used with a background).
-    #[arg(long, default_value_t = 127)]
-    mask_threshold: u8,
-    /// Frames without a usable silhouette (no foreground, all foreground, or a largest
-    /// component under `--min-area` pixels): `fill` tracks the other frames and
-    /// interpolates these (track.csv's `observed` column 0, summary.json's
-    /// `unobserved_frames`); `error` stops at the first.
-    #[arg(long, default_value = "fill", value_parser = ["fill", "error"])]
-    empty_frames: String,
-    /// Silhouettes that reach the image's edge (the person cut off by the border, as when
-    /// they walk into or out of a fixed camera's view): `leading` skips them, like frames
-    /// without a silhouette, until the first whole one (of the sequence, and of each
-    /// segment after a gap of more than `--max-gap` frames), so that the track starts on a
-    /// whole body, and tracks them after it; `skip` skips them all; `track` tracks them all.
-    #[arg(long, default_value = "leading", value_parser = ["leading", "skip", "track"])]
-    edge_frames: String,
-    /// The smallest silhouette tracked, in pixels of its largest connected component.
-    #[arg(long, default_value_t = 100, value_name = "PIXELS")]
-    min_area: usize,
-    /// The longest run of frames without a silhouette that the tracker steps across; after
-    /// a longer one the rest is tracked afresh, from a new initialisation (not with
-    /// `--adapt`, which steps across every gap).
-    #[arg(long, default_value_t = DEFAULT_MAX_GAP, value_name = "FRAMES")]
-    max_gap: usize,
+    #[command(flatten)]
+    input: FrameArgs,
     /// Skip the overlay images.
     #[arg(long)]
     no_overlays: bool,
@@ -112,9 +90,6 @@ pub struct Args {
     #[command(flatten)]
     background: super::segment::BackgroundArgs,
 }
-
-/// `haga track --max-gap`'s default.
-pub const DEFAULT_MAX_GAP: usize = 3;
 
 /// The image files of a folder, sorted by name.
 pub fn frame_files(dir: &Path) -> Result<Vec<PathBuf>> {
@@ -647,12 +622,6 @@ where
     })
 }
 
-/// Whether frame `k` lies beyond a gap of more than `max_gap` frames after `last`, the last
-/// frame of a segment, and so begins a new one ([`track_observations`]).
-pub fn ends_segment(k: usize, last: Option<usize>, max_gap: usize) -> bool {
-    last.is_some_and(|l| k > l + max_gap + 1)
-}
-
 /// A part of a sequence tracked on its own, between gaps of more than `--max-gap` frames
 /// without a silhouette ([`track_observations`]).
 #[derive(Debug)]
@@ -967,177 +936,13 @@ where
     }
 }
 
-/// Why `haga track` did not track a frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Skip {
-    /// No pixel above the threshold.
-    NoForeground,
-    /// Every pixel above it.
-    AllForeground,
-    /// The largest component has this many pixels, fewer than `--min-area`.
-    Small(usize),
-    /// The silhouette reaches the image's edge (skipped by `--edge-frames`).
-    AtEdge,
-}
-
-impl Skip {
-    /// One of each kind, in the order they are reported.
-    const KINDS: [Skip; 4] = [
-        Skip::NoForeground,
-        Skip::AllForeground,
-        Skip::Small(0),
-        Skip::AtEdge,
-    ];
-
-    /// The kind of reason, for the report (`threshold` and `min_area` as given).
-    fn described(self, threshold: u8, min_area: usize) -> String {
-        match self {
-            Skip::NoForeground => {
-                format!("no foreground (no pixel above the threshold {threshold})")
-            }
-            Skip::AllForeground => "all foreground".to_string(),
-            Skip::Small(_) => format!("a silhouette under --min-area {min_area} pixels"),
-            Skip::AtEdge => "a silhouette reaching the image's edge".to_string(),
-        }
-    }
-
-    /// The skipped frames (index, reason) grouped by reason, each with its frame numbers.
-    fn report(skipped: &[(usize, Skip)], threshold: u8, min_area: usize) -> String {
-        let mut groups: Vec<String> = Vec::new();
-        for kind in Skip::KINDS {
-            let frames: Vec<usize> = skipped
-                .iter()
-                .filter(|(_, why)| why.name() == kind.name())
-                .map(|&(k, _)| k + 1)
-                .collect();
-            if !frames.is_empty() {
-                let what = kind.described(threshold, min_area);
-                groups.push(format!("{what} on {}", frame_ranges(&frames)));
-            }
-        }
-        groups.join("; ")
-    }
-
-    /// The reason as summary.json names it.
-    fn name(self) -> &'static str {
-        match self {
-            Skip::NoForeground => "no foreground",
-            Skip::AllForeground => "all foreground",
-            Skip::Small(_) => "too small",
-            Skip::AtEdge => "at the edge",
-        }
-    }
-}
-
-/// Frame numbers (increasing) as ranges: `frames 3, 40–49`.
-fn frame_ranges(frames: &[usize]) -> String {
-    let mut parts: Vec<String> = Vec::new();
-    let mut i = 0;
-    while i < frames.len() {
-        let mut j = i;
-        while j + 1 < frames.len() && frames[j + 1] == frames[j] + 1 {
-            j += 1;
-        }
-        parts.push(if j > i {
-            format!("{}–{}", frames[i], frames[j])
-        } else {
-            frames[i].to_string()
-        });
-        i = j + 1;
-    }
-    format!(
-        "{} {}",
-        if frames.len() == 1 { "frame" } else { "frames" },
-        parts.join(", ")
-    )
-}
-
 /// Runs `haga track`.
 pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     let model = load_model(&ctx.file(&args.model)?)?;
     let scratch = tempfile::tempdir().context("creating a scratch folder")?;
-    let (mut background, files) = if args.background.given() {
-        let all = super::segment::input_frames(&args.frames, scratch.path())?;
-        let (m, rest) = super::segment::learn_background(&args.background, all)?;
-        (Some(m), rest)
-    } else {
-        let files = frame_files(&args.frames)?;
-        if let Some(first) = files.first() {
-            super::estimate::warn_unless_mask(
-                first,
-                "; colour frames need --background DIR or --background-frames N",
-            );
-        }
-        (None, files)
-    };
-    let seg_params = args.background.params();
-    let rate = args.background.learning_rate;
-    let observe_params = haga::shape::ObserveParams {
-        threshold: args.mask_threshold,
-        ..haga::shape::ObserveParams::default()
-    };
-    let (min_area, strict) = (args.min_area, args.empty_frames == "error");
-    let (edge_mode, max_gap) = (args.edge_frames.clone(), args.max_gap);
-    // The last frame returned, and whether a whole silhouette (inside the picture) has been
-    // seen since the sequence or its segment began.
-    let (mut last_tracked, mut seen_whole) = (None::<usize>, false);
-    // Frames without a usable silhouette: index and why.
-    let mut skipped: Vec<(usize, Skip)> = Vec::new();
-    let mut observe_frame = |k: usize| -> Result<Option<haga::shape::Observation>> {
-        let file = &files[k];
-        // A gap that ends a segment (`track_observations`): the next one begins anew.
-        if ends_segment(k, last_tracked, max_gap) {
-            seen_whole = false;
-        }
-        let obs = match background.as_mut() {
-            None => haga::shape::Observation::from_file(file, &observe_params),
-            Some(m) => {
-                let frame = super::segment::read_rgb(file)?;
-                let s = m
-                    .segment_and_update(&frame, &seg_params, rate)
-                    .with_context(|| format!("segmenting {}", file.display()))?;
-                haga::shape::Observation::from_mask(&s.mask, &haga::shape::ObserveParams::default())
-            }
-        };
-        let (skip, why) = match obs {
-            Ok(o) if o.area < min_area => (
-                Skip::Small(o.area),
-                format!(
-                    "a silhouette of {} pixels, fewer than --min-area {min_area}",
-                    o.area
-                ),
-            ),
-            Ok(o)
-                if o.touches_border
-                    && (edge_mode == "skip" || (edge_mode == "leading" && !seen_whole)) =>
-            {
-                (
-                    Skip::AtEdge,
-                    "the silhouette reaches the image's edge (--edge-frames track would track it)"
-                        .to_string(),
-                )
-            }
-            Ok(o) => {
-                seen_whole |= !o.touches_border;
-                last_tracked = Some(k);
-                return Ok(Some(o));
-            }
-            Err(e @ ShapeError::EmptyMask(_)) => (Skip::NoForeground, e.to_string()),
-            Err(e @ ShapeError::FullMask) => (Skip::AllForeground, e.to_string()),
-            Err(e) => {
-                return Err(e)
-                    .with_context(|| format!("reading the silhouette {}", file.display()));
-            }
-        };
-        if strict {
-            bail!(
-                "{}: {why} (with --empty-frames fill such frames are interpolated)",
-                file.display()
-            );
-        }
-        skipped.push((k, skip));
-        Ok(None)
-    };
+    let mut reader =
+        FrameReader::open(&args.frames, &args.background, &args.input, scratch.path())?;
+    let count = reader.files.len();
     let fps = match args.fps {
         Some(f) if f.is_finite() && f > 0.0 => f,
         Some(f) => bail!("--fps must be positive, got {f}"),
@@ -1180,8 +985,8 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
     });
     let (mut tracked, used_model) = if args.adapt {
         let adapt = adapt_params(args.adapt_passes, args.adapt_window, args.adapt_dofs)?;
-        let read = (0..files.len())
-            .map(&mut observe_frame)
+        let read = (0..count)
+            .map(|k| reader.read(k))
             .collect::<Result<Vec<_>>>()?;
         let observed: Vec<usize> = (0..read.len()).filter(|&k| read[k].is_some()).collect();
         let observations: Vec<haga::shape::Observation> = read.into_iter().flatten().collect();
@@ -1194,14 +999,14 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         );
         if observations.is_empty() {
             bail!(
-                "none of the {} frames has a silhouette to track",
-                files.len()
+                "none of the {count} frames has a silhouette to track: {}",
+                reader.report()
             );
         }
         let (mut tracked, adaptation, adapted) = with_threads(args.threads, || {
             track_adapted_observations(&model, &params, &adapt, args.seed, &observations)
         })?;
-        spread_over_frames(&adapted, &mut tracked, &observed, files.len())?;
+        spread_over_frames(&adapted, &mut tracked, &observed, count)?;
         if want_overlays {
             sources = observed
                 .iter()
@@ -1219,9 +1024,9 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
                 &model,
                 params.clone(),
                 args.seed,
-                files.len(),
-                args.max_gap,
-                &mut observe_frame,
+                count,
+                args.input.max_gap,
+                |k| reader.read(k),
                 |k, obs| {
                     if obs.touches_border {
                         at_edge.push(k + 1);
@@ -1235,31 +1040,15 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         });
         match tracked {
             Ok(t) => (t, model.clone()),
-            Err(e) if skipped.len() == files.len() => {
-                return Err(e.context(format!(
-                    "every frame was skipped: {}",
-                    Skip::report(&skipped, args.mask_threshold, min_area)
-                )));
+            Err(e) if reader.skipped.len() == count => {
+                return Err(e.context(format!("every frame was skipped: {}", reader.report())));
             }
             Err(e) => return Err(e),
         }
     };
     if let Some(e) = extra.as_object_mut() {
-        let unobserved: Vec<serde_json::Value> = skipped
-            .iter()
-            .map(|(k, why)| {
-                let mut v = json!({"frame": k + 1, "file": files[*k].display().to_string(), "reason": why.name()});
-                if let (Skip::Small(area), Some(o)) = (why, v.as_object_mut()) {
-                    o.insert("area_pixels".into(), json!(area));
-                }
-                v
-            })
-            .collect();
-        e.insert("unobserved_frames".into(), json!(unobserved));
-        e.insert("min_area_pixels".into(), json!(min_area));
-        e.insert("edge_frames".into(), json!(args.edge_frames));
+        e.extend(reader.json());
         e.insert("tracked_at_edge".into(), json!(at_edge));
-        e.insert("empty_frames".into(), json!(args.empty_frames));
     }
     finish_track(&used_model, &mut tracked, sigma, relabel)?;
     if want_overlays {
@@ -1288,12 +1077,12 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         super::counted(reinit, "re-initialisation", "re-initialisations"),
         super::counted(flips, "flip", "flips")
     );
-    if !skipped.is_empty() {
+    if !reader.skipped.is_empty() {
         outln!(
             text,
             "{} without a usable silhouette, not tracked but interpolated (observed 0 in track.csv, unobserved_frames in summary.json): {}",
-            super::counted(skipped.len(), "frame", "frames"),
-            Skip::report(&skipped, args.mask_threshold, min_area)
+            super::counted(reader.skipped.len(), "frame", "frames"),
+            reader.report()
         );
     }
     if !at_edge.is_empty() {
@@ -1313,7 +1102,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         outln!(
             text,
             "gaps of more than --max-gap {} frames split the sequence into {} segments, each tracked from its own initialisation: frames {} (segments in summary.json)",
-            args.max_gap,
+            args.input.max_gap,
             parts.len(),
             parts.join(", ")
         );
