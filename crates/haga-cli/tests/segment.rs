@@ -115,6 +115,32 @@ fn segments_folders_and_videos_and_tracks_from_colour() {
         .assert()
         .success()
         .stdout(predicate::str::contains("tracked 10 frames"));
+    // The person gone from one frame (the background alone): that frame is skipped and
+    // interpolated, the others are tracked.
+    let gone = d.join("gone");
+    std::fs::create_dir_all(&gone).unwrap();
+    for k in 1..=BACKGROUND + truth.len() {
+        let name = format!("frame_{k:05}.png");
+        let from = if k == BACKGROUND + 6 {
+            "frame_00002.png".to_string()
+        } else {
+            name.clone()
+        };
+        std::fs::copy(d.join("colour").join(from), gone.join(name)).unwrap();
+    }
+    haga()
+        .arg("track")
+        .arg("--model")
+        .arg(d.join("walk.json"))
+        .arg("--frames")
+        .arg(&gone)
+        .args(["--background-frames", &BACKGROUND.to_string()])
+        .args(["--init-budget", "400", "--no-overlays", "--out"])
+        .arg(d.join("trk_gone"))
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("tracked 9 of 10 frames"))
+        .stdout(predicate::str::contains(" on frame 6"));
 }
 
 #[test]
