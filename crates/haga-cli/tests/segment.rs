@@ -141,6 +141,22 @@ fn segments_folders_and_videos_and_tracks_from_colour() {
         .success()
         .stdout(predicate::str::contains("tracked 9 of 10 frames"))
         .stdout(predicate::str::contains(" on frame 6"));
+    // `haga segment` shows the same frame: next to nothing left of the person, and no
+    // silhouette at the image's edge in any frame (the walk stays inside the picture).
+    haga()
+        .arg("segment")
+        .arg("--frames")
+        .arg(&gone)
+        .args(["--background-frames", &BACKGROUND.to_string(), "--out"])
+        .arg(d.join("gmasks"))
+        .assert()
+        .success();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("gmasks/segment.json")).unwrap())
+            .unwrap();
+    let frames = report["per_frame"].as_array().unwrap();
+    assert!(frames[5]["area"].as_u64().unwrap() < 100, "{}", frames[5]);
+    assert!(frames.iter().all(|f| f["at_edge"] == false));
 }
 
 #[test]

@@ -467,6 +467,17 @@ pub fn iou(a: &GrayImage, b: &GrayImage) -> f64 {
     }
 }
 
+/// Whether any pixel of `mask` above `threshold` lies in the image's first or last row or
+/// column: the silhouette reaches the picture's edge, and the person may be cut off by it.
+pub fn touches_border(mask: &GrayImage, threshold: u8) -> bool {
+    let (w, h) = mask.dimensions();
+    if w == 0 || h == 0 {
+        return false;
+    }
+    let on = |x: u32, y: u32| mask.get_pixel(x, y).0[0] > threshold;
+    (0..w).any(|x| on(x, 0) || on(x, h - 1)) || (0..h).any(|y| on(0, y) || on(w - 1, y))
+}
+
 /// The fraction of `image`'s pixels that are neither dark nor bright (grey levels 32–223).
 /// A mask, even a JPEG one, has them only along its edges; a photograph has them almost
 /// everywhere. Callers use it to warn that an image given as a mask is not one (for
@@ -691,6 +702,23 @@ mod tests {
             model.segment(&small, &SegmentParams::default()),
             Err(SegmentError::Size { .. })
         ));
+    }
+
+    #[test]
+    fn only_foreground_on_the_outermost_pixels_touches_the_border() {
+        let mut m = GrayImage::new(10, 8);
+        assert!(!touches_border(&m, 0));
+        m.put_pixel(1, 1, Luma([255]));
+        m.put_pixel(8, 6, Luma([255]));
+        assert!(!touches_border(&m, 0));
+        for (x, y) in [(0, 3), (9, 3), (4, 0), (4, 7)] {
+            let mut e = m.clone();
+            e.put_pixel(x, y, Luma([255]));
+            assert!(touches_border(&e, 0), "({x}, {y})");
+            // At or below the threshold it is background.
+            assert!(!touches_border(&e, 255));
+        }
+        assert!(!touches_border(&GrayImage::new(0, 0), 0));
     }
 
     #[test]

@@ -135,7 +135,9 @@ pub fn run(args: Args) -> Result<Outcome> {
     let bar = crate::progress::bar(rest.len() as u64, "segmenting");
     let start = std::time::Instant::now();
     let mut per_frame = Vec::with_capacity(rest.len());
-    for path in &rest {
+    // Frame numbers (from 1) without foreground, and with it at the image's edge.
+    let (mut empty, mut at_edge) = (Vec::new(), Vec::new());
+    for (k, path) in rest.iter().enumerate() {
         let frame = read_rgb(path)?;
         let s = model
             .segment_and_update(&frame, &params, args.background.learning_rate)
@@ -147,11 +149,18 @@ pub fn run(args: Args) -> Result<Outcome> {
             &args.out.join(format!("{stem}.png")),
             &crate::images::png_bytes(&s.mask)?,
         )?;
+        let edge = haga::segment::touches_border(&s.mask, 0);
+        if s.area == 0 {
+            empty.push(k + 1);
+        } else if edge {
+            at_edge.push(k + 1);
+        }
         per_frame.push(json!({
             "frame": path.file_name().map(|n| n.to_string_lossy().into_owned()),
             "area": s.area,
             "dropped_components": s.dropped_components,
             "shadow_pixels": s.shadow_pixels,
+            "at_edge": edge,
         }));
         bar.inc(1);
     }
@@ -177,6 +186,18 @@ pub fn run(args: Args) -> Result<Outcome> {
         fps,
         args.out.display()
     );
+    for (frames, what) in [
+        (&empty, "no foreground"),
+        (&at_edge, "the silhouette at the image's edge"),
+    ] {
+        if !frames.is_empty() {
+            outln!(
+                text,
+                "{what} on {} (haga track skips and interpolates the first kind, and the second before the first whole silhouette)",
+                super::frames::frame_ranges(frames)
+            );
+        }
+    }
     super::print_stdout(&text)?;
     Ok(Outcome::Ok)
 }

@@ -82,15 +82,6 @@ impl Observation {
         let contours = imageproc::contours::find_contours::<i32>(&kept_box);
         let (ox, oy) = (cx as f32 + 0.5, cy as f32 + 0.5);
         let mut segments: Vec<[f32; 4]> = Vec::new();
-        // Contour pixels in image coordinates lie in 0..w, 0..h.
-        let (right, bottom) = (i64::from(w) - 1, i64::from(h) - 1);
-        let at_edge = |x: i32, y: i32| {
-            let (x, y) = (i64::from(x) + i64::from(cx), i64::from(y) + i64::from(cy));
-            x <= 0 || y <= 0 || x >= right || y >= bottom
-        };
-        let touches_border = contours
-            .iter()
-            .any(|c| c.points.iter().any(|p| at_edge(p.x, p.y)));
         for c in &contours {
             let pts = &c.points;
             if pts.len() < 2 {
@@ -127,6 +118,7 @@ impl Observation {
                 });
             points = vec![p; params.points];
         }
+        let mask = fg.to_image(&kept_box);
         let mut descriptors = Descriptors::default();
         params.context.compute(&points, &mut descriptors)?;
         descriptors.index_nonzero_bins();
@@ -136,8 +128,8 @@ impl Observation {
             area,
             dropped_components: dropped,
             boundary_length,
-            mask: fg.to_image(&kept_box),
-            touches_border,
+            touches_border: crate::segment::touches_border(&mask, 0),
+            mask,
         })
     }
 }
