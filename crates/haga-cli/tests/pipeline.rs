@@ -47,6 +47,16 @@ fn track(d: &Path, frames: &str, out: &str, extra: &[&str]) -> assert_cmd::asser
         .assert()
 }
 
+/// `haga eval` of `estimate` against `d/frames/truth_camera.amc`, on subject 07's skeleton.
+fn eval(d: &Path, estimate: &Path) -> assert_cmd::Command {
+    let mut c = haga();
+    c.args(["eval", "--asf", "07.asf", "--truth"])
+        .arg(d.join("frames/truth_camera.amc"))
+        .arg("--estimate")
+        .arg(estimate);
+    c
+}
+
 #[test]
 fn estimate_track_and_eval_work_end_to_end() {
     let tmp = tempfile::tempdir().unwrap();
@@ -434,11 +444,7 @@ fn estimate_track_and_eval_work_end_to_end() {
         assert_eq!(&row[8..], &p.joints[..]);
     }
     // Evaluation with the reference rows; the tracker must beat the mean pose here.
-    haga()
-        .args(["eval", "--asf", "07.asf", "--truth"])
-        .arg(d.join("frames/truth_camera.amc"))
-        .arg("--estimate")
-        .arg(d.join("t1/track.amc"))
+    eval(d, &d.join("t1/track.amc"))
         .arg("--model")
         .arg(d.join("walk.json"))
         .arg("--json")
@@ -482,11 +488,7 @@ fn estimate_track_and_eval_work_end_to_end() {
         / per_dof.len() as f64;
     assert!((mean - mu).abs() < 1e-9, "{mean} vs {mu}");
     // A DOF the skeleton lacks is named in the error.
-    haga()
-        .args(["eval", "--asf", "07.asf", "--truth"])
-        .arg(d.join("frames/truth_camera.amc"))
-        .arg("--estimate")
-        .arg(d.join("t1/track.amc"))
+    eval(d, &d.join("t1/track.amc"))
         .args(["--dofs", "ltibia.rx,lknee.rx"])
         .assert()
         .code(2)
@@ -641,11 +643,7 @@ fn track_fills_frames_without_a_silhouette_and_starts_afresh_after_a_long_gap() 
     }
     // The tracked frames stay near the truth (same subject: about 3°); `eval` tells them
     // from the interpolated ones by track.csv.
-    haga()
-        .args(["eval", "--asf", "07.asf", "--truth"])
-        .arg(d.join("frames/truth_camera.amc"))
-        .arg("--estimate")
-        .arg(out.join("track.amc"))
+    eval(d, &out.join("track.amc"))
         .arg("--track-csv")
         .arg(out.join("track.csv"))
         .arg("--json")
@@ -665,11 +663,7 @@ fn track_fills_frames_without_a_silhouette_and_starts_afresh_after_a_long_gap() 
     );
     assert!((all * 30.0 - (mean * 21.0 + rest * 9.0)).abs() < 1e-6);
     // A file without the column is refused, naming it.
-    haga()
-        .args(["eval", "--asf", "07.asf", "--truth"])
-        .arg(d.join("frames/truth_camera.amc"))
-        .arg("--estimate")
-        .arg(out.join("track.amc"))
+    eval(d, &out.join("track.amc"))
         .arg("--track-csv")
         .arg(out.join("joint_angles.csv"))
         .assert()

@@ -3,11 +3,13 @@
 //! A real segmentation loses the person now and then: they leave the picture, a light
 //! flickers and the whole frame turns foreground, a door hides them. The paper's sequences
 //! have no such frames. `haga track` skips a frame whose mask holds no usable silhouette and
-//! tracks the others as one sequence. So across a gap the evolution strategy (§5.1) sees
-//! one step where the motion took several: a gap of a few frames looks like a fast motion,
-//! and a longer one may end in a re-initialisation by the lost-track test. [`fill_gaps`] then
-//! puts an estimate on every skipped frame, so that the outputs keep one frame per input
-//! frame (an AMC or BVH frame, a CSV row) and stay aligned with the input's timing.
+//! tracks the others. Across a gap of up to `--max-gap` frames the evolution strategy
+//! (§5.1) takes one step where the motion took several, which it follows as a fast motion;
+//! after a longer gap the tracker would have to find the motion again from a stale pose, so
+//! the rest is tracked as a new segment, from its own initialisation (the measurements are
+//! in the README). [`fill_gaps`] then puts an estimate on every skipped frame, so that the
+//! outputs keep one frame per input frame (an AMC or BVH frame, a CSV row) and stay aligned
+//! with the input's timing.
 //!
 //! A skipped frame's estimate is a guess, not a measurement, and it is marked as such
 //! ([`FrameResult::observed`] false, no cost, no evaluations). It is interpolated between the
