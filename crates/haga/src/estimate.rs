@@ -232,6 +232,25 @@ pub struct Estimate {
 }
 
 impl Estimate {
+    /// The estimate of a state: `heading` and subspace coordinates `coords`, with the root
+    /// angles and all joints derived from them (Eq. 1).
+    pub fn of_state(
+        subspace: &MotionSubspace,
+        heading: [f64; 3],
+        coords: Vec<f64>,
+        cost: f64,
+        evaluations: usize,
+    ) -> Self {
+        Self {
+            global: crate::optim::pose::root_of_heading(heading),
+            heading,
+            joints: subspace.reconstruct(&coords),
+            coords,
+            cost,
+            evaluations,
+        }
+    }
+
     /// The estimate as a full pose (root translation zero).
     pub fn pose(&self) -> Pose {
         Pose {

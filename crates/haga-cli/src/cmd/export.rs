@@ -11,12 +11,8 @@ use std::path::PathBuf;
 /// Arguments of `haga export-bvh` and `haga export-csv`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The skeleton (ASF).
-    #[arg(long, value_name = "FILE")]
-    asf: PathBuf,
-    /// The motion (AMC).
-    #[arg(long, value_name = "FILE")]
-    amc: PathBuf,
+    #[command(flatten)]
+    motion: super::MotionFiles,
     /// The file to write.
     #[arg(long, value_name = "FILE")]
     out: PathBuf,
@@ -39,8 +35,7 @@ pub fn run(ctx: &Context, args: Args, format: Format) -> Result<Outcome> {
     if !(args.fps.is_finite() && args.fps > 0.0) {
         anyhow::bail!("--fps must be a positive number, got {}", args.fps);
     }
-    let (_, skel) = ctx.skeleton(&args.asf)?;
-    let (amc_path, mut motion) = ctx.motion(&args.amc, &skel)?;
+    let ((_, skel), (amc_path, mut motion)) = args.motion.load(ctx)?;
     motion.frame_rate = args.fps;
     let converting = || format!("converting {}", amc_path.display());
     match format {

@@ -70,6 +70,26 @@ impl Context {
     }
 }
 
+/// A mocap motion on the command line: its skeleton and its frames (`--asf`, `--amc`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct MotionFiles {
+    /// The skeleton (ASF).
+    #[arg(long, value_name = "FILE")]
+    pub asf: PathBuf,
+    /// The motion (AMC).
+    #[arg(long, value_name = "FILE")]
+    pub amc: PathBuf,
+}
+
+impl MotionFiles {
+    /// Loads both: the ASF's path and skeleton, the AMC's path and motion.
+    pub fn load(&self, ctx: &Context) -> Result<((PathBuf, Skeleton), (PathBuf, Motion))> {
+        let (asf, skel) = ctx.skeleton(&self.asf)?;
+        let motion = ctx.motion(&self.amc, &skel)?;
+        Ok(((asf, skel), motion))
+    }
+}
+
 /// The fitness's camera model and body thickness, shared by the commands that score poses.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct FitnessArgs {

@@ -13,12 +13,8 @@ use std::path::{Path, PathBuf};
 /// Arguments of `haga render`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Skeleton of the subject (ASF).
-    #[arg(long, value_name = "FILE")]
-    asf: PathBuf,
-    /// Motion to render (AMC).
-    #[arg(long, value_name = "FILE")]
-    amc: PathBuf,
+    #[command(flatten)]
+    motion: super::MotionFiles,
     /// Output folder: frame_00001.png …, truth.amc (world frame), truth_camera.amc (root
     /// rotation in the camera frame, translation 0: comparable with estimates), render.json.
     #[arg(long, value_name = "DIR")]
@@ -106,8 +102,7 @@ pub fn run(ctx: &Context, args: Args) -> Result<Outcome> {
         bail!("--every must be at least 1");
     }
     let size = parse_size(&args.size)?;
-    let (asf_path, skel) = ctx.skeleton(&args.asf)?;
-    let (amc_path, motion) = ctx.motion(&args.amc, &skel)?;
+    let ((asf_path, skel), (amc_path, motion)) = args.motion.load(ctx)?;
     let range = match &args.frames {
         Some(s) => super::learn::parse_frames(s)?,
         None => 0..motion.len(),

@@ -415,23 +415,26 @@ pub fn track_observations(
             per_frame,
             &mut each,
         )?;
-        (rng, pending) = (seg.stream, seg.leftover);
-        observed.extend(&seg.observed);
-        frames.extend(seg.run.frames.iter().cloned());
+        let SegmentRun {
+            observed: seen,
+            mut run,
+            stream,
+            leftover,
+        } = seg;
+        (rng, pending) = (stream, leftover);
+        // The frames go into the sequence's; the segment keeps the rest of its run.
+        frames.append(&mut run.frames);
         segments.push(Segment {
-            first: seg.observed.first().copied().unwrap_or(0),
-            last: seg.observed.last().copied().unwrap_or(0),
-            run: MultiPass {
-                frames: Vec::new(),
-                ..seg.run
-            },
+            first: seen.first().copied().unwrap_or(0),
+            last: seen.last().copied().unwrap_or(0),
+            run,
         });
+        observed.extend(seen);
     }
     bar.finish_and_clear();
-    let Some(head) = segments.first() else {
+    let Some(mut run) = merged_runs(&segments) else {
         bail!("none of the {count} frames has a silhouette to track");
     };
-    let mut run = merged_runs(head, &segments);
     run.frames = frames;
     let mut tracked = Tracked {
         run,
@@ -634,16 +637,14 @@ pub struct Segment {
     pub run: MultiPass,
 }
 
-/// The segments' runs as one, without frames: each pass's and each track's summed costs and
+/// The segments' runs (without frames) as one, `None` for no segment: each pass's and each track's summed costs and
 /// evaluations, and the fused frames, summed over the segments; which pass and track were
 /// kept, the starts, the twin check and the approach check are the first segment's (the
 /// summary lists every segment's).
-fn merged_runs(head: &Segment, segments: &[Segment]) -> MultiPass {
-    let mut run = MultiPass {
-        frames: Vec::new(),
-        ..head.run.clone()
-    };
-    for seg in &segments[1..] {
+fn merged_runs(segments: &[Segment]) -> Option<MultiPass> {
+    let (head, rest) = segments.split_first()?;
+    let mut run = head.run.clone();
+    for seg in rest {
         let r = &seg.run;
         for (p, q) in run.passes.iter_mut().zip(&r.passes) {
             p.summed_cost += q.summed_cost;
@@ -655,7 +656,7 @@ fn merged_runs(head: &Segment, segments: &[Segment]) -> MultiPass {
         run.fused += r.fused;
         run.track_fused += r.track_fused;
     }
-    run
+    Some(run)
 }
 
 /// Puts the tracked frames, one per index in `observed` (increasing), at those indices of a

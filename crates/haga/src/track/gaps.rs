@@ -24,7 +24,6 @@
 
 use super::FrameResult;
 use crate::kinematics::wrap_deg;
-use crate::optim::pose::root_of_heading;
 use crate::subspace::MotionSubspace;
 
 /// One frame per input frame: the tracked frames where `frames` holds one, and an estimate
@@ -139,20 +138,14 @@ fn interpolate(
         .zip(&b.coords)
         .map(|(x, y)| x + t * (y - x))
         .collect();
-    crate::estimate::Estimate {
-        global: root_of_heading(heading),
-        heading,
-        joints: subspace.reconstruct(&coords),
-        coords,
-        cost: f64::NAN,
-        evaluations: 0,
-    }
+    crate::estimate::Estimate::of_state(subspace, heading, coords, f64::NAN, 0)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::estimate::Estimate;
+    use crate::optim::pose::root_of_heading;
 
     fn frame(sub: &MotionSubspace, yaw: f64, c: f64, reinit: bool) -> FrameResult {
         let coords = vec![c; sub.dim()];

@@ -1455,15 +1455,13 @@ impl<'a> Tracker<'a> {
     }
 
     fn estimate_of(&self, x: &[f64], cost: f64, evaluations: usize) -> Estimate {
-        let heading = [x[0], x[1], x[2]];
-        Estimate {
-            global: root_of_heading(heading),
-            heading,
-            coords: x[3..].to_vec(),
-            joints: self.subspace.reconstruct(&x[3..]),
+        Estimate::of_state(
+            self.subspace,
+            [x[0], x[1], x[2]],
+            x[3..].to_vec(),
             cost,
             evaluations,
-        }
+        )
     }
 
     /// The depth twin of a state, projected back onto the subspace.

@@ -23,8 +23,8 @@
 //! (README, Tracking).
 
 use super::FrameResult;
+use crate::estimate::Estimate;
 use crate::kinematics::{joint_error_deg, wrap_deg};
-use crate::optim::pose::root_of_heading;
 use crate::subspace::MotionSubspace;
 
 /// The mean joint-angle motion, in degrees, that the default σ spans
@@ -130,10 +130,7 @@ fn smooth_segment(
             *a /= total;
         }
         let e = &mut frame.estimate;
-        e.heading = heading;
-        e.global = root_of_heading(heading);
-        e.joints = subspace.reconstruct(&coords);
-        e.coords = coords;
+        *e = Estimate::of_state(subspace, heading, coords, e.cost, e.evaluations);
     }
 }
 
@@ -141,6 +138,7 @@ fn smooth_segment(
 mod tests {
     use super::*;
     use crate::estimate::Estimate;
+    use crate::optim::pose::root_of_heading;
     use rand::SeedableRng;
 
     fn frame(sub: &MotionSubspace, yaw: f64, coords: Vec<f64>, reinit: bool) -> FrameResult {
